@@ -45,6 +45,7 @@ from common import PHI, fmt, log, markdown_table
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from symdae.analysis.structure import reduced_jacobian
 from symdae.errors import SymdaeError
 from symdae.methods import get_method
 from symdae.methods.stability import stability_function
@@ -410,7 +411,7 @@ def table_347() -> tuple[str, dict[str, Any]]:
         m = rotor(Ks, mono=True)
         J = m.jacobians(m.t0, m.x0, np.zeros(0))[0]
         eJ = np.linalg.eigvals(J)
-        Jr = s.reduced_jacobian(s.t0, s.x0)
+        Jr = reduced_jacobian(s, s.t0, s.x0)
         eR = np.linalg.eigvals(Jr)
         data[f"{Ks:g}"] = {"max_abs_eig_S": float(np.max(np.abs(eS))), "max_abs_eig_monolithic": float(np.max(np.abs(eJ))), "max_abs_eig_reduced_dae": float(np.max(np.abs(eR)))}
         d = data[f"{Ks:g}"]

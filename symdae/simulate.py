@@ -16,12 +16,13 @@ from dataclasses import replace
 import numpy as np
 
 from symdae.analysis.split import Split, fbar_function, make_split
-from symdae.analysis.structure import newton_outputs, output_structure
+from symdae.analysis.structure import newton_outputs, reduced_jacobian, structure_of
 from symdae.codegen.build import build_library, has_compiler
 from symdae.errors import MethodError, SolverError, SymdaeError
 from symdae.methods import Method, get_method
 from symdae.model.system import System
-from symdae.runtime.plan import Plan, solver_error
+from symdae.runtime import compiled, reference
+from symdae.runtime.plan import Plan, Segment, solver_error
 from symdae.solution import Solution, Stats
 
 log = logging.getLogger(__name__)
@@ -66,46 +67,72 @@ def make_plan(
     newton_tol: float | None = None,
     newton_max_iter: int = 20,
     stiff_param: str | None = None,
+    t0: float | None = None,
+    x0: np.ndarray | None = None,
 ) -> Plan:
-    """Validate a run request and compute everything the backends need."""
+    """Validate a run request and compute everything the backends need.
+
+    The run ends exactly at ``until``: when ``until - t0`` is not a whole number of steps
+    (to a relative 1e-9), the last step is shortened to reach it, with the method's
+    coefficients computed once more for that step.  ``t0``/``x0`` (default: the model's)
+    restart a run from another point; the consistent outputs are solved there.
+    """
     m = method if isinstance(method, Method) else get_method(method)
     h = _positive(step, "step")
-    t0 = system.t0
-    if not math.isfinite(until) or until <= t0:
-        raise MethodError(f"end time --until {until} must be finite and after the start time t0 = {t0:g}")
-    span = until - t0
-    n_steps = round(span / h)
-    if n_steps < 1 or abs(n_steps * h - span) > 1e-9 * span:
-        n_steps = max(1, math.ceil(span / h - 1e-9))
-        log.warning("(until - t0) / step is not an integer: running %d steps, ending at t = %.12g", n_steps, t0 + n_steps * h)
+    t_start, x_start = _start(system, t0, x0)
+    if not math.isfinite(until) or until <= t_start:
+        raise MethodError(f"end time --until {until} must be finite and after the start time t0 = {t_start:g}")
+    span = until - t_start
+    n_full = round(span / h)
+    if n_full < 1 or abs(n_full * h - span) > 1e-9 * span:
+        n_full = math.floor(span / h)
+        h_last = span - n_full * h
+        log.info("(until - t0) / step is not an integer: %d steps of %g and a last step of %.6g to end at t = %.12g",
+                 n_full, h, h_last, until)
+    else:
+        h_last = 0.0
     if int(every) < 1:
         raise MethodError(f"every must be a positive integer, got {every}")
     if newton_max_iter < 1:
         raise MethodError(f"newton_max_iter must be >= 1, got {newton_max_iter}")
     sp = resolve_split(system, m, split, stiff_param)
-    hS = h * sp.S
-    coeffs = m.coefficients(hS)
-    x0 = system.x0
-    y0 = newton_outputs(system, t0, x0)
-    blowup = BLOWUP_FACTOR * (1.0 + float(np.max(np.abs(x0), initial=0.0)))
+    S = np.asarray(sp.S)
+    segments = tuple(Segment(hk, nk, m.coefficients(hk * S)) for hk, nk in ((h, n_full), (h_last, 1)) if nk and hk)
+    y0 = newton_outputs(system, t_start, x_start)
     return Plan(
         system=system,
         method=m,
         split=sp,
-        coefficients=coeffs,
-        structure=output_structure(system),
+        segments=segments,
+        structure=structure_of(system),
         fbar=fbar_function(system, sp),
-        h=h,
-        n_steps=int(n_steps),
-        t0=t0,
-        x0=x0,
+        t0=t_start,
+        t_end=float(until) if h_last else t_start + n_full * h,
+        x0=x_start,
         y0=y0,
         newton_tol=newton_tolerance(h, m.order) if newton_tol is None else _positive(newton_tol, "newton_tol"),
         newton_max_iter=int(newton_max_iter),
-        blowup=blowup,
+        blowup=BLOWUP_FACTOR * (1.0 + float(np.max(np.abs(x_start), initial=0.0))),
+        blowup_y=BLOWUP_FACTOR * (1.0 + float(np.max(np.abs(y0), initial=0.0))),
         every=int(every),
         h_max_hint=_h_max_hint(sp),
     )
+
+
+def _start(system: System, t0: float | None, x0: np.ndarray | None) -> tuple[float, np.ndarray]:
+    """The run's start ``(t0, x0)``: the model's, or validated user values (a restart)."""
+    t = system.t0 if t0 is None else float(t0)
+    if not math.isfinite(t):
+        raise MethodError(f"start time t0 must be finite, got {t0!r}")
+    if x0 is None:
+        return t, system.x0
+    x = np.array(x0, dtype=float)
+    if x.shape != (system.n_x,):
+        raise MethodError(f"x0 has shape {x.shape}; the model {system.name} has {system.n_x} states ({', '.join(system.x_names)})")
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise MethodError(f"x0 is not finite at state '{system.x_names[bad[0]]}' ({x[bad[0]]})")
+    return t, x
 
 
 def _h_max_hint(split: Split) -> float | None:
@@ -125,7 +152,7 @@ def _with_prediction(plan: Plan, exc: SolverError) -> SolverError:
         return exc
     if plan.h_max_hint is None:
         try:
-            J = plan.system.reduced_jacobian(plan.t0, plan.x0, plan.y0)
+            J = reduced_jacobian(plan.system, plan.t0, plan.x0, plan.y0)
             from symdae.analysis.report import predict_h_max  # the analysis imports simulate
 
             h_max, _ = predict_h_max(plan.method, np.asarray(plan.split.S), [J])
@@ -150,6 +177,9 @@ def simulate(
     newton_max_iter: int = 20,
     progress: Callable[[int, int], None] | None = None,
     stiff_param: str | None = None,
+    t0: float | None = None,
+    x0: np.ndarray | None = None,
+    start: Solution | None = None,
 ) -> Solution:
     """Integrate a system with a fixed-step half-explicit (exponential) RK method.
 
@@ -162,7 +192,8 @@ def simulate(
     step
         Fixed step size h.
     until
-        End time; the grid is ``t0 + k h``.
+        End time; the grid is ``t0 + k h``, and the last step is shortened to end exactly
+        at ``until`` when ``until - t0`` is not a multiple of ``step``.
     split
         Stiffness split for exponential methods: a strategy name (``declared``, ``none``,
         ``structural``, ``column``, ``block``, ``full``, ``auto``; see
@@ -180,6 +211,12 @@ def simulate(
         Called as ``progress(steps_done, steps_total)`` during the run.
     stiff_param
         Stiffness parameter of the ``column`` split (and of ``auto``'s column candidate).
+    t0, x0
+        Start time and state (default: the model's ``t0`` and initial values); the
+        consistent outputs are solved there.
+    start
+        Restart from the end of a previous :class:`Solution` of the same model: its last
+        time and state become ``t0`` and ``x0`` (give either ``start`` or ``t0``/``x0``).
 
     Returns
     -------
@@ -194,21 +231,23 @@ def simulate(
     """
     if backend not in BACKENDS:
         raise SymdaeError(f"unknown backend '{backend}' (choose from: {', '.join(BACKENDS)})")
+    if start is not None:
+        if t0 is not None or x0 is not None:
+            raise MethodError("give either start (a previous Solution) or t0/x0, not both")
+        if tuple(start.x_names) != system.x_names:
+            raise MethodError(f"start: the solution's states ({', '.join(start.x_names)}) are not those of model {system.name}")
+        t0, x0 = float(start.t[-1]), start.x[-1]
     t_setup = time.perf_counter()
-    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param)
+    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param, t0, x0)
     if backend == "compiled" and not has_compiler():
         log.warning("no C compiler found (set CC or install gcc): using the python reference backend")
         backend = "python"
     try:
         if backend == "compiled":
-            from symdae.runtime import compiled
-
             build = build_library(system, plan.structure)
             setup = time.perf_counter() - t_setup
             raw = compiled.run(plan, progress, build)
         else:
-            from symdae.runtime import reference
-
             setup = time.perf_counter() - t_setup
             raw = reference.run(plan, progress)
     except SolverError as exc:

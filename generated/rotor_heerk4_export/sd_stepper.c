@@ -6,16 +6,35 @@
 
 static inline double absmax(double a, double b) { double x = fabs(b); return x > a ? x : a; }
 
-/* LU factorisation with partial pivoting of the n x n column-major matrix a, in place.
- * Returns 0, or 1 if a pivot is negligible relative to the largest entry (singular
- * iteration matrix) or an entry is not finite. */
-static int lu_factor(int n, double* a, int* piv) {
-    double amax = 0.0;
-    for (int k = 0; k < n * n; ++k) {
-        if (!isfinite(a[k])) return 1;
-        amax = absmax(amax, a[k]);
+/* 2^-e with m 2^-e in [0.5, 1) (1 for m == 0 or not finite): exact scaling factors. */
+static double pow2_scale(double m) {
+    if (!(m > 0.0) || !isfinite(m)) return 1.0;
+    int e;
+    frexp(m, &e);
+    return ldexp(1.0, -e);
+}
+
+/* Equilibrate the n x n column-major matrix a in place (rows, then columns, by powers of
+ * two, as symdae.analysis.structure.equilibrate), then LU-factorise it with partial
+ * pivoting. Index 1 is judged on the scaled matrix, so the units of the outputs do not
+ * matter. Returns 0, or 1 if an entry is not finite or a pivot is below 1e-14 (the
+ * scaled entries are below 1): a singular iteration matrix. */
+static int lu_factor(int n, double* a, int* piv, double* rs, double* cs) {
+    for (int i = 0; i < n; ++i) {
+        double m = 0.0;
+        for (int j = 0; j < n; ++j) {
+            if (!isfinite(a[i + j * n])) return 1;
+            m = absmax(m, a[i + j * n]);
+        }
+        rs[i] = pow2_scale(m);
     }
-    const double tiny = 1e-14 * (amax > 1.0 ? amax : 1.0);
+    for (int j = 0; j < n; ++j) {
+        double m = 0.0;
+        for (int i = 0; i < n; ++i) { a[i + j * n] *= rs[i]; m = absmax(m, a[i + j * n]); }
+        cs[j] = pow2_scale(m);
+        for (int i = 0; i < n; ++i) a[i + j * n] *= cs[j];
+    }
+    const double tiny = 1e-14;
     for (int k = 0; k < n; ++k) {
         int p = k;
         double best = fabs(a[k + k * n]);
@@ -37,7 +56,9 @@ static int lu_factor(int n, double* a, int* piv) {
     return 0;
 }
 
-static void lu_solve(int n, const double* a, const int* piv, double* b) {
+/* Solve A x = b with the factors of lu_factor: (R A C) (C^-1 x) = R b. */
+static void lu_solve(int n, const double* a, const int* piv, const double* rs, const double* cs, double* b) {
+    for (int k = 0; k < n; ++k) b[k] *= rs[k];
     for (int k = 0; k < n; ++k) {
         int p = piv[k];
         if (p != k) { double tmp = b[k]; b[k] = b[p]; b[p] = tmp; }
@@ -47,6 +68,7 @@ static void lu_solve(int n, const double* a, const int* piv, double* b) {
         b[k] /= a[k + k * n];
         for (int i = 0; i < k; ++i) b[i] -= a[i + k * n] * b[k];
     }
+    for (int k = 0; k < n; ++k) b[k] *= cs[k];
 }
 
 static int call(sd_fn fn, sd_work* w, double t, const double* x, const double* y, double* r0, double* r1) {
@@ -98,24 +120,24 @@ static int newton(const sd_phase* ph, const sd_coeffs* c, sd_work* w, double t, 
             cnt->jac++;
             for (int k = 0; k < n * n; ++k) A[k] = -A[k];
             for (int k = 0; k < n; ++k) A[k + k * n] += 1.0;
-            if (lu_factor(n, A, w->piv)) return fail_at(fail, SD_FAIL_SINGULAR, step, t, 1, idx[0], y[idx[0]]);
+            if (lu_factor(n, A, w->piv, w->rs, w->cs)) return fail_at(fail, SD_FAIL_SINGULAR, step, t, 1, idx[0], y[idx[0]]);
         } else {
             call(ph->eval, w, t, x, y, g, 0);
         }
         cnt->g++;
         cnt->newton++;
         for (int k = 0; k < n; ++k) r[k] = y[idx[k]] - g[k];
-        lu_solve(n, A, w->piv, r);
-        double dmax = 0.0, ymax = 0.0;
+        lu_solve(n, A, w->piv, w->rs, w->cs, r);
+        /* Converged when every component meets |dy_k| <= tol (1 + |y_k|). */
+        double dmax = 0.0;
         for (int k = 0; k < n; ++k) {
             const double v = y[idx[k]] - r[k];
             y[idx[k]] = v;
-            const double d = fabs(r[k]);
+            const double d = isfinite(v) ? fabs(r[k]) / (1.0 + fabs(v)) : INFINITY;  /* NaN counts as infinite */
             if (d > dmax) { dmax = d; worst = k; }
-            ymax = absmax(ymax, v);
         }
-        if (!isfinite(dmax) || !isfinite(ymax)) break;
-        if (ph->affine || dmax <= c->newton_tol * (1.0 + ymax)) return SD_OK;
+        if (!isfinite(dmax)) break;
+        if (ph->affine || dmax <= c->newton_tol) return SD_OK;
     }
     return fail_at(fail, SD_FAIL_NEWTON, step, t, 1, idx[worst], y[idx[worst]]);
 }
@@ -217,7 +239,16 @@ int sd_step(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, double*
     }
     if (!(xmax <= c->blowup)) return fail_at(fail, SD_FAIL_DIVERGED, step, t + h, 0, worst, x[worst]);
     memcpy(y, w->Y, sizeof(double) * (SD_NY ? SD_NY : 1));
-    return sd_solve_outputs(m, c, w, t + h, x, y, 0, step, cnt, fail);
+    int rc = sd_solve_outputs(m, c, w, t + h, x, y, 0, step, cnt, fail);
+    if (rc) return rc;
+    int yworst = 0;
+    double ymax = 0.0;
+    for (int k = 0; k < SD_NY; ++k) {
+        const double a = isfinite(y[k]) ? fabs(y[k]) : INFINITY;
+        if (a > ymax) { ymax = a; yworst = k; }
+    }
+    if (!(ymax <= c->blowup_y)) return fail_at(fail, SD_FAIL_DIVERGED, step, t + h, 1, yworst, y[yworst]);
+    return SD_OK;
 }
 
 int sd_run(const sd_model* m, const sd_coeffs* c, double t0, const double* x0, const double* y0,

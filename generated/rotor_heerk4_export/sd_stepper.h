@@ -62,9 +62,10 @@ typedef struct {
     const double* blk_E;     /* per block (ns+1) matrices: E_0..E_{ns-1}, E_end */
     const double* blk_A;     /* per block ns*ns matrices (i, j) */
     const double* blk_B;     /* per block ns matrices */
-    double newton_tol;
+    double newton_tol;       /* loop Newton: stop when every |dy_k| <= newton_tol (1 + |y_k|) */
     int newton_max;
-    double blowup;
+    double blowup;           /* a state beyond this (or not finite) after a step: diverged */
+    double blowup_y;         /* the same for the outputs */
 } sd_coeffs;
 
 typedef struct {
@@ -85,6 +86,7 @@ typedef struct {
     double N[SD_NS_MAX][SD_NX];
     double Y[SD_NY + 1], gbuf[SD_NY + 1], r[SD_NY + 1];
     double J[SD_NY * SD_NY + 1];
+    double rs[SD_NY + 1], cs[SD_NY + 1];   /* row/column scaling of the loop matrix */
     int piv[SD_NY + 1];
     const double* arg[SD_SZ_ARG];
     double* res[SD_SZ_RES];

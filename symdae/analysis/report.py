@@ -51,7 +51,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symdae.analysis.split import CANDIDATES, Split, make_split
+from symdae.analysis.split import CANDIDATES, Split, make_split, reduced_jacobian_at
+from symdae.analysis.structure import newton_outputs, output_sensitivity, reduced_jacobian
 from symdae.errors import SplitError, SymdaeError
 from symdae.methods import Method, get_method
 from symdae.methods.stability import excess_growth, max_stable_step
@@ -249,8 +250,6 @@ def sample_jacobians(
     The run uses classical RK4 (``herk4``) with ``h = min(1e-3, 0.5 / rho(J(t0)))`` for at
     most 20000 steps.  If it fails, only ``J(t0, x0)`` is used (with a log warning).
     """
-    from symdae.analysis.split import reduced_jacobian_at
-
     J0 = reduced_jacobian_at(system)
     if samples <= 1 or preliminary <= 0:
         return (system.t0,), (J0,)
@@ -270,20 +269,16 @@ def sample_jacobians(
     for i in idx:
         t, x, y = float(sol.t[i]), sol.x[i], sol.y[i]
         times.append(t)
-        Js.append(J0 if i == 0 else system.reduced_jacobian(t, x, y))
+        Js.append(J0 if i == 0 else reduced_jacobian(system, t, x, y))
     return tuple(times), tuple(Js)
 
 
 # ---------------------------------------------------------------------------------- stiff modes
 def _output_sensitivity(system: System, t: float, x: np.ndarray) -> np.ndarray:
     """``(I - g_y)^{-1} g_x`` at ``(t, x, G(t, x))``."""
-    from symdae.analysis.structure import newton_outputs
-
     if system.n_y == 0:
         return np.zeros((0, system.n_x))
-    y = newton_outputs(system, t, x, tol=1e-11)
-    _, _, gx, gy = system.jacobians(t, x, y)
-    return np.linalg.solve(np.eye(system.n_y) - gy, gx)
+    return output_sensitivity(system, t, x, newton_outputs(system, t, x, tol=1e-11))
 
 
 def _loadings(names: Sequence[str], v: np.ndarray, limit: int = 8) -> tuple[Loading, ...]:

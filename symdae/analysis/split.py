@@ -48,6 +48,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from symdae.analysis.structure import newton_outputs, reduced_jacobian
 from symdae.errors import ParameterError, SplitError
 from symdae.model.system import System
 
@@ -153,8 +154,6 @@ def _point(system: System, t: float | None, x: np.ndarray | None) -> tuple[float
     x0 = system.x0 if x is None else np.asarray(x, dtype=float)
     if x0.shape != (system.n_x,):
         raise SplitError(f"split: the linearisation point x has shape {x0.shape}, the system has n_x = {system.n_x}")
-    from symdae.analysis.structure import newton_outputs
-
     # The rotor's loop is ill-conditioned (cond ~ 4e3): a slightly looser tolerance than
     # the default avoids Newton stagnating at round-off (cf. tests/regression/test_rotor_forms.py).
     y0 = newton_outputs(system, t0, x0, tol=1e-11)
@@ -164,7 +163,7 @@ def _point(system: System, t: float | None, x: np.ndarray | None) -> tuple[float
 def reduced_jacobian_at(system: System, t: float | None = None, x: np.ndarray | None = None) -> np.ndarray:
     """``J = dF/dx`` of the reduced system at ``(t, x)`` (default ``(t0, x0)``)."""
     t0, x0, y0 = _point(system, t, x)
-    return system.reduced_jacobian(t0, x0, y0)
+    return reduced_jacobian(system, t0, x0, y0)
 
 
 def jacobian_parameter_derivative(system: System, param: str, t: float | None = None, x: np.ndarray | None = None) -> np.ndarray:

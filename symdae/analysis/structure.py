@@ -10,12 +10,17 @@ of that graph, in topological order, tell how to compute ``y`` for given ``(t, x
   Newton's method on ``y_L - g_L(t, x, y) = 0`` using the exact ``dg_L/dy_L``.
 
 The index-1 condition (thesis Section 1.1, implicit function theorem) is that
-``I - dg/dy`` is regular; it is checked at the consistent initial point.
+``I - dg/dy`` is regular.  Ordered by blocks, ``I - dg/dy`` is block lower triangular with
+identity blocks for the direct outputs, so it is regular exactly when every loop's
+``I - dg_L/dy_L`` is: index 1 is judged per loop, on the equilibrated loop matrix (scale
+invariant), at the consistent initial point.
 """
 
 from __future__ import annotations
 
 import logging
+import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -23,12 +28,13 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from symdae.errors import IndexError1, ModelError
+from symdae.errors import FailureInfo, IndexError1, ModelError, SolverError
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
 
-#: ``I - dg/dy`` with a condition number above this counts as singular (not index 1).
+#: An algebraic loop whose equilibrated ``I - dg_L/dy_L`` (:func:`equilibrate`) has a
+#: 2-norm condition number above this counts as singular (not index 1).
 COND_LIMIT = 1e12
 
 
@@ -135,6 +141,58 @@ def output_structure(system: System) -> Structure:
     return Structure(blocks=tuple(blocks))
 
 
+def _pow2_scale(m: np.ndarray) -> np.ndarray:
+    """Powers of two ``2^-e`` with ``m * 2^-e`` in ``[0.5, 1)`` (1 where ``m`` is 0 or not finite)."""
+    _, e = np.frexp(np.where(np.isfinite(m) & (m > 0), m, 1.0))
+    return np.ldexp(1.0, -e.astype(int))
+
+
+def equilibrate(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row and column scaling of ``A`` by powers of two (LAPACK ``dgeequb`` style).
+
+    Returns ``(r, c, B)`` with ``B = diag(r) A diag(c)``: first every row is scaled so its
+    largest entry lies in ``[0.5, 1)``, then every column of the result.  Powers of two
+    make the scaling exact, so ``B`` carries no rounding error.  The scaled matrix is what
+    index 1 is judged on: a condition number or pivot of ``B`` does not depend on the
+    units of the outputs (a coupling ``ks = 1e9`` between a force and a displacement is
+    not a singularity).  The same scaling is done by the C stepper (``sd_stepper.c``).
+    """
+    r = _pow2_scale(np.max(np.abs(A), axis=1, initial=0.0))
+    B = r[:, None] * A
+    c = _pow2_scale(np.max(np.abs(B), axis=0, initial=0.0))
+    return r, c, B * c[None, :]
+
+
+def scaled_condition(A: np.ndarray) -> float:
+    """2-norm condition number of the equilibrated ``A`` (:func:`equilibrate`), ``inf`` if singular."""
+    if A.size == 0:
+        return 1.0
+    if not np.all(np.isfinite(A)):
+        return float("inf")
+    return float(np.linalg.cond(equilibrate(A)[2]))
+
+
+def _solve_scaled(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A^{-1} b`` through the equilibrated matrix (``b`` a vector or a matrix)."""
+    r, c, B = equilibrate(A)
+    z = np.linalg.solve(B, r[:, None] * b if b.ndim == 2 else r * b)
+    return c[:, None] * z if b.ndim == 2 else c * z
+
+
+_STRUCTURES: dict[int, Structure] = {}
+
+
+def structure_of(system: System) -> Structure:
+    """:func:`output_structure`, computed once per ``System`` object (cached by identity)."""
+    key = id(system)
+    st = _STRUCTURES.get(key)
+    if st is None:
+        st = output_structure(system)
+        _STRUCTURES[key] = st
+        weakref.finalize(system, _STRUCTURES.pop, key, None)
+    return st
+
+
 def newton_outputs(
     system: System,
     t: float,
@@ -143,52 +201,114 @@ def newton_outputs(
     tol: float = 1e-13,
     max_iter: int = 50,
 ) -> np.ndarray:
-    """Solve ``y = g(t, x, y)`` by (full) Newton iteration with the exact ``dg/dy``.
+    """Solve ``y = g(t, x, y)`` block by block (thesis (1.1.3): ``y = G(t, x)``).
+
+    The blocks of :func:`output_structure` are visited in topological order: direct
+    outputs are evaluated, each algebraic loop ``y_L = g_L(t, x, y)`` is solved by full
+    Newton iteration with the exact ``dg_L/dy_L`` on the equilibrated matrix
+    ``I - dg_L/dy_L`` (:func:`equilibrate`).  Only loops can make the system singular;
+    direct outputs are substituted.  A loop converges when every component satisfies
+    ``|dy_k| <= tol (1 + |y_k|)`` (or the residual is a hundred times below that); there
+    is no least-squares or otherwise unconverged fallback.
 
     Used for consistent initial values and analysis; the integrators use their own
-    simplified Newton iteration.
+    simplified Newton iteration with the same scaling.
 
     Raises
     ------
     IndexError1
-        If ``I - dg/dy`` becomes singular or the iteration does not converge.
+        If ``I - dg_L/dy_L`` of a loop is singular (equilibrated condition number above
+        :data:`COND_LIMIT`) at an iterate.
+    SolverError
+        If a loop's Newton iteration does not meet its tolerance in ``max_iter``
+        iterations (kind ``newton``, step 0).
     """
     m = system.n_y
     y = np.zeros(m) if y_guess is None else np.array(y_guess, dtype=float)
     if m == 0:
         return y
-    eye = np.eye(m)
-    for _ in range(max_iter):
-        r = y - system.outputs(t, x, y)
-        _require_finite(system, "output", system.y_names, r)
-        scale = tol * (1.0 + np.max(np.abs(y)))
-        # An ill-conditioned loop (the rotor's cond(I - g_y) ~ 4e3) stalls at round-off in
-        # dy while the residual is already at one ulp: accept a tiny residual as well.
-        if np.max(np.abs(r)) <= 0.01 * scale:
-            return y
-        A = eye - np.array(system.jac_g_y(t, x, y), dtype=float)
-        if not np.all(np.isfinite(A)):
-            raise IndexError1(_singular_message(system, np.nan_to_num(A), t, np.inf))
-        cond = np.linalg.cond(A)
-        if cond > COND_LIMIT:
-            # Singular at this iterate (not necessarily at the root): a least-squares
-            # step moves on; index 1 is judged at the converged point by check().
-            dy = np.linalg.lstsq(A, r, rcond=None)[0]
-            if not np.any(dy):
-                raise IndexError1(_singular_message(system, A, t, cond))
+    for block in structure_of(system).blocks:
+        idx = np.array(block.indices)
+        if not block.loop:
+            y[idx] = system.outputs(t, x, y)[idx]
+            _require_finite(system, "output", [system.y_names[i] for i in idx], y[idx])
         else:
-            dy = np.linalg.solve(A, r)
-        y = y - dy
-        if np.max(np.abs(dy)) <= scale:
-            return y
-    worst = system.y_names[int(np.argmax(np.abs(r)))]
-    raise IndexError1(
-        f"{system.source}: Newton iteration for y = g(t, x, y) at t={t:g} did not converge in {max_iter} "
-        f"iterations (largest residual in '{worst}'); check the output equations for a missing or wrong coupling"
+            _newton_loop(system, t, x, y, idx, tol, max_iter)
+    return y
+
+
+def _newton_loop(system: System, t: float, x: np.ndarray, y: np.ndarray, idx: np.ndarray, tol: float, max_iter: int) -> None:
+    """Full Newton on one loop ``y_L = g_L(t, x, y)``, in place (see :func:`newton_outputs`)."""
+    names = [system.y_names[i] for i in idx]
+    eye = np.eye(len(idx))
+    for _ in range(max_iter):
+        r = y[idx] - system.outputs(t, x, y)[idx]
+        _require_finite(system, "output", names, r)
+        scale = tol * (1.0 + np.abs(y[idx]))
+        # An ill-conditioned loop (the rotor's cond ~ 4e3) stalls at round-off in dy while
+        # the residual is already at one ulp: accept a tiny residual as well.
+        if np.all(np.abs(r) <= 0.01 * scale):
+            return
+        A = eye - np.array(system.jac_g_y(t, x, y), dtype=float)[np.ix_(idx, idx)]
+        cond = scaled_condition(A)
+        if not cond < COND_LIMIT:
+            raise IndexError1(_singular_message(system, np.nan_to_num(A), idx, t, cond))
+        dy = _solve_scaled(A, r)
+        y[idx] -= dy
+        if np.all(np.abs(dy) <= scale):
+            return
+    worst = int(np.argmax(np.abs(r) / scale))
+    info = FailureInfo(kind="newton", step=0, time=float(t), variable=names[worst], value=float(y[idx[worst]]))
+    raise SolverError(
+        f"{system.source}: Newton iteration for the consistent outputs of loop [{', '.join(names)}] at t={t:g} did not "
+        f"converge in {max_iter} iterations (largest residual in '{names[worst]}'); check the output equations for a "
+        "missing or wrong coupling",
+        info,
     )
 
 
-def _require_finite(system: System, what: str, names: tuple[str, ...], values: np.ndarray) -> None:
+def output_sensitivity(system: System, t: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``dG/dx = (I - g_y)^{-1} g_x`` at ``(t, x, y = G(t, x))``, block by block.
+
+    Forward substitution over the blocks of :func:`output_structure`: a direct block is
+    ``dY_B/dx = g_Bx + g_By dY/dx`` (earlier rows only), a loop solves
+    ``(I - g_BB) dY_B/dx = g_Bx + g_B,other dY/dx`` with the equilibrated matrix, so a
+    badly scaled coupling outside the loops costs no accuracy.
+    """
+    _, _, gx, gy = system.jacobians(t, x, y)
+    D = np.zeros((system.n_y, system.n_x))
+    for block in structure_of(system).blocks:
+        idx = np.array(block.indices)
+        rhs = gx[idx] + gy[idx] @ D
+        if block.loop:
+            rhs = _solve_scaled(np.eye(len(idx)) - gy[np.ix_(idx, idx)], rhs)
+        D[idx] = rhs
+    return D
+
+
+def solve_outputs(system: System, t: float, x: np.ndarray, y_guess: np.ndarray | None = None, tol: float = 1e-13,
+                  max_iter: int = 50) -> np.ndarray:
+    """``y = G(t, x)`` of thesis (1.1.3) (:func:`newton_outputs` with ``x`` as an array)."""
+    return newton_outputs(system, t, np.asarray(x, dtype=float), y_guess, tol=tol, max_iter=max_iter)
+
+
+def reduced_rhs(system: System, t: float, x: np.ndarray, y_guess: np.ndarray | None = None) -> np.ndarray:
+    """State-space form ``F(t, x) = f(t, x, G(t, x))`` of thesis (1.1.4)."""
+    return system.rhs(t, x, solve_outputs(system, t, x, y_guess))
+
+
+def reduced_jacobian(system: System, t: float, x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
+    """``dF/dx = f_x + f_y (I - g_y)^{-1} g_x`` at ``(t, x, G(t, x))`` (:func:`output_sensitivity`)."""
+    x = np.asarray(x, dtype=float)
+    if y is None:
+        y = solve_outputs(system, t, x)
+    fx, fy, _, _ = system.jacobians(t, x, y)
+    if system.n_y == 0:
+        return fx
+    return fx + fy @ output_sensitivity(system, t, x, y)
+
+
+def _require_finite(system: System, what: str, names: Sequence[str], values: np.ndarray) -> None:
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
         name = names[bad[0]]
@@ -199,15 +319,16 @@ def _require_finite(system: System, what: str, names: tuple[str, ...], values: n
         )
 
 
-def _singular_message(system: System, A: np.ndarray, t: float, cond: float) -> str:
-    # The outputs that carry the (near) null vector are the ones to look at.
-    _, _, vh = np.linalg.svd(A)
+def _singular_message(system: System, A: np.ndarray, idx: np.ndarray, t: float, cond: float) -> str:
+    # The outputs that carry the (near) null vector of the scaled loop matrix are the ones to look at.
+    _, _, vh = np.linalg.svd(equilibrate(A)[2])
     null = np.abs(vh[-1])
-    names = [system.y_names[i] for i in np.argsort(-null)[:4] if null[i] > 1e-3]
+    names = [system.y_names[idx[i]] for i in np.argsort(-null)[:4] if null[i] > 1e-3]
+    loop = ", ".join(system.y_names[i] for i in idx)
     return (
-        f"{system.source}: I - dg/dy is singular at t={t:g} (condition number {cond:.3g}); the system is not "
-        f"index 1. The algebraic equations do not determine the outputs {', '.join(names)}: "
-        "an output must not be defined, through the couplings, as itself plus something that cancels it"
+        f"{system.source}: I - dg/dy of the algebraic loop [{loop}] is singular at t={t:g} (equilibrated condition "
+        f"number {cond:.3g}); the system is not index 1. The algebraic equations do not determine the outputs "
+        f"{', '.join(names)}: an output must not be defined, through the couplings, as itself plus something that cancels it"
     )
 
 
@@ -221,16 +342,22 @@ class CheckReport:
         Blocks of the output graph.
     y0
         Consistent initial outputs, ``y0 = g(t0, x0, y0)``.
+    loop_conditions
+        Equilibrated condition number of ``I - dg_L/dy_L`` at ``(t0, x0, y0)`` for each
+        algebraic loop, in the order of ``structure.loops`` (:func:`scaled_condition`).
     cond_I_minus_gy
-        Condition number of ``I - dg/dy`` at ``(t0, x0, y0)`` (1 when there are no outputs).
+        The largest of ``loop_conditions`` (1 when there are no loops): the number that
+        decides index 1.  Direct outputs are substituted and cannot make ``I - dg/dy``
+        singular, so they do not enter.
     index1
-        True if ``I - dg/dy`` is regular there.
+        True if every loop's ``I - dg_L/dy_L`` is regular there.
     eigenvalues
         Eigenvalues of ``dF/dx`` at ``(t0, x0)`` (reduced system (1.1.4)), largest modulus first.
     """
 
     structure: Structure
     y0: np.ndarray
+    loop_conditions: tuple[float, ...]
     cond_I_minus_gy: float
     index1: bool
     eigenvalues: np.ndarray
@@ -239,29 +366,34 @@ class CheckReport:
 def check(system: System) -> CheckReport:
     """Run the structure checks: loops, index 1 at the initial point, y0, eigenvalues.
 
+    Index 1 is judged per algebraic loop on the equilibrated ``I - dg_L/dy_L``
+    (condition number below :data:`COND_LIMIT`).
+
     Raises
     ------
     IndexError1
-        If ``I - dg/dy`` is singular at the initial point.
+        If ``I - dg_L/dy_L`` of a loop is singular at the initial point.
     """
-    structure = output_structure(system)
+    structure = structure_of(system)
     t0, x0 = system.t0, system.x0
     y0 = newton_outputs(system, t0, x0)
     _require_finite(system, "outputs y0", system.y_names, y0)
     _require_finite(system, "right-hand side f(t0, x0, y0) of", system.x_names, system.rhs(t0, x0, y0))
-    if system.n_y:
-        A = np.eye(system.n_y) - np.array(system.jac_g_y(t0, x0, y0), dtype=float)
-        cond = float(np.linalg.cond(A))
-    else:
-        cond = 1.0
-    index1 = bool(np.isfinite(cond) and cond < COND_LIMIT)
-    if not index1:
-        raise IndexError1(_singular_message(system, A, t0, cond))
-    J = system.reduced_jacobian(t0, x0, y0)
+    gy = np.array(system.jac_g_y(t0, x0, y0), dtype=float) if system.n_y else np.zeros((0, 0))
+    conds = []
+    for block in structure.loops:
+        idx = np.array(block.indices)
+        A = np.eye(len(idx)) - gy[np.ix_(idx, idx)]
+        cond = scaled_condition(A)
+        if not cond < COND_LIMIT:
+            raise IndexError1(_singular_message(system, np.nan_to_num(A), idx, t0, cond))
+        conds.append(cond)
+    cond = max(conds, default=1.0)
+    J = reduced_jacobian(system, t0, x0, y0)
     eig = np.linalg.eigvals(J) if J.size else np.zeros(0, dtype=complex)
     eig = eig[np.lexsort((-eig.imag, -np.abs(eig)))]
-    log.info("checked %s: %d loop(s), cond(I - dg/dy) = %.3g", system.name, len(structure.loops), cond)
-    return CheckReport(structure=structure, y0=y0, cond_I_minus_gy=cond, index1=index1, eigenvalues=eig)
+    log.info("checked %s: %d loop(s), largest equilibrated cond(I - dg_L/dy_L) = %.3g", system.name, len(structure.loops), cond)
+    return CheckReport(structure=structure, y0=y0, loop_conditions=tuple(conds), cond_I_minus_gy=cond, index1=True, eigenvalues=eig)
 
 
 def linearised_eigenvalues(system: System) -> np.ndarray:

@@ -175,7 +175,7 @@ def coefficient_data(c: Sequence[float], h: float, S: np.ndarray, blocks: Sequen
     )
 
 
-def baked_source(data: CoefficientData, newton_tol: float, newton_max: int, blowup: float,
+def baked_source(data: CoefficientData, newton_tol: float, newton_max: int, blowup: float, blowup_y: float,
                  t0: float, x0: np.ndarray, y0: np.ndarray, comment: Mapping[str, str]) -> str:
     """``sd_data.c``: the baked coefficients of one method and step, and the initial values."""
     head = "\n".join(f" * {k}: {v}" for k, v in comment.items())
@@ -204,7 +204,7 @@ const sd_coeffs sd_the_coeffs = {{
     {data.ns}, {data.h!r}, sd_c,
     {len(data.zero_idx)}, sd_zero_idx, sd_az, sd_bz,
     {len(data.blk_size)}, sd_blk_size, sd_blk_idx, sd_blk_S, sd_blk_E, sd_blk_A, sd_blk_B,
-    {newton_tol!r}, {int(newton_max)}, {blowup!r}
+    {newton_tol!r}, {int(newton_max)}, {blowup!r}, {blowup_y!r}
 }};
 
 const double sd_t0 = {float(t0)!r};

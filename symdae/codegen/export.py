@@ -105,7 +105,7 @@ def export_bundle(plan: Plan, t_end: float = 10.0) -> dict[str, str]:
         "split": plan.split.name,
         "parameters": ", ".join(f"{k}={v!r}" for k, v in system.parameters.items()),
     }
-    files["sd_data.c"] = baked_source(plan_coefficients(plan), plan.newton_tol, plan.newton_max_iter, plan.blowup,
+    files["sd_data.c"] = baked_source(plan_coefficients(plan), plan.newton_tol, plan.newton_max_iter, plan.blowup, plan.blowup_y,
                                       plan.t0, plan.x0, plan.y0, comment)
     files["main.c"] = _MAIN.format(prog=prog, t_end=repr(float(t_end)))
     c_files = sorted(n for n in files if n.endswith(".c"))

@@ -315,31 +315,6 @@ class System:
         """Numeric ``g(t, x, y)``."""
         return np.array(self.g(t, x, y), dtype=float).ravel()
 
-    def solve_outputs(self, t: float, x: np.ndarray, y_guess: np.ndarray | None = None, tol: float = 1e-13, max_iter: int = 50) -> np.ndarray:
-        """Solve ``y = g(t, x, y)`` for ``y`` by Newton's method (``G(t, x)`` of (1.1.3)).
-
-        Raises
-        ------
-        IndexError1
-            If ``I - dg/dy`` is singular on the way or Newton does not converge.
-        """
-        from symdae.analysis.structure import newton_outputs
-
-        return newton_outputs(self, t, np.asarray(x, dtype=float), y_guess, tol=tol, max_iter=max_iter)
-
-    def reduced_rhs(self, t: float, x: np.ndarray, y_guess: np.ndarray | None = None) -> np.ndarray:
-        """State-space form ``F(t, x) = f(t, x, G(t, x))`` of thesis (1.1.4)."""
-        return self.rhs(t, x, self.solve_outputs(t, x, y_guess))
-
-    def reduced_jacobian(self, t: float, x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
-        """``dF/dx = f_x + f_y (I - g_y)^{-1} g_x`` at ``(t, x, G(t, x))``."""
-        if y is None:
-            y = self.solve_outputs(t, x)
-        fx, fy, gx, gy = self.jacobians(t, x, y)
-        if self.n_y == 0:
-            return fx
-        return fx + fy @ np.linalg.solve(np.eye(self.n_y) - gy, gx)
-
     def describe(self) -> str:
         """One line: name, sizes, parameters."""
         ps = ", ".join(f"{k}={v:g}" for k, v in self.parameters.items())

@@ -20,7 +20,7 @@ import numpy as np
 from symdae.codegen.build import Build, build_library
 from symdae.codegen.emit import CoefficientData, coefficient_data
 from symdae.errors import FailureInfo, SolverError
-from symdae.runtime.plan import Plan, RawResult, solver_error
+from symdae.runtime.plan import Plan, RawResult, Segment, solver_error
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +35,7 @@ class _Coeffs(C.Structure):
         ("nzero", C.c_int), ("zero_idx", _I), ("az", _D), ("bz", _D),
         ("nblk", C.c_int), ("blk_size", _I), ("blk_idx", _I),
         ("blk_S", _D), ("blk_E", _D), ("blk_A", _D), ("blk_B", _D),
-        ("newton_tol", C.c_double), ("newton_max", C.c_int), ("blowup", C.c_double),
+        ("newton_tol", C.c_double), ("newton_max", C.c_int), ("blowup", C.c_double), ("blowup_y", C.c_double),
     ]
 
 
@@ -73,43 +73,60 @@ def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[_Coeffs, list[np.n
         len(data.zero_idx), _ptr(zi, C.c_int), _ptr(az, C.c_double), _ptr(bz, C.c_double),
         len(data.blk_size), _ptr(bs, C.c_int), _ptr(bi, C.c_int),
         _ptr(bS, C.c_double), _ptr(bE, C.c_double), _ptr(bA, C.c_double), _ptr(bB, C.c_double),
-        plan.newton_tol, plan.newton_max_iter, plan.blowup,
+        plan.newton_tol, plan.newton_max_iter, plan.blowup, plan.blowup_y,
     )
     return st, keep
 
 
-def plan_coefficients(plan: Plan) -> CoefficientData:
-    """The plan's coefficients in the C block layout."""
-    return coefficient_data(plan.method.c, plan.h, np.asarray(plan.split.S), plan.split.blocks(), plan.coefficients)
+def plan_coefficients(plan: Plan, segment: Segment | None = None) -> CoefficientData:
+    """The coefficients of a segment (default: the first, step ``plan.h``) in the C block layout."""
+    seg = plan.segments[0] if segment is None else segment
+    return coefficient_data(plan.method.c, seg.h, np.asarray(plan.split.S), plan.split.blocks(), seg.coefficients)
 
 
 def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # noqa: ANN001
-    """Integrate with the compiled stepper (contract: :mod:`symdae.runtime.plan`)."""
+    """Integrate with the compiled stepper (contract: :mod:`symdae.runtime.plan`).
+
+    Each segment is one ``sd_run`` call that continues from the previous one's end; the
+    rows each call stores are merged onto the plan's grid.
+    """
     if plan.method.stage_count > 8:
         raise SolverError(f"method {plan.method.name} has {plan.method.stage_count} stages; the C stepper supports at most 8")
     b = build or build_library(plan.system, plan.structure)
     lib = _load(b.library)
     model = C.c_void_p.in_dll(lib, "sd_the_model")
     sys_ = plan.system
-    data = plan_coefficients(plan)
-    coeffs, keep_alive = _coeff_struct(data, plan)
-    keep = plan.grid_indices
-    t_out = np.empty(len(keep))
-    x_out = np.empty((len(keep), sys_.n_x))
-    y_out = np.empty((len(keep), max(sys_.n_y, 1)))
-    x0 = np.ascontiguousarray(plan.x0, dtype=float)
-    y0 = np.ascontiguousarray(plan.y0 if sys_.n_y else np.zeros(1), dtype=float)
+    ny = max(sys_.n_y, 1)
+    x = np.ascontiguousarray(plan.x0, dtype=float)
+    y = np.ascontiguousarray(plan.y0 if sys_.n_y else np.zeros(1), dtype=float)
     counts, fail = _Counts(), _Fail()
-    cb = _PROGRESS(progress) if progress is not None else _PROGRESS()
-    start = time.perf_counter()
-    rc = lib.sd_run(C.addressof(model), C.byref(coeffs), plan.t0, _ptr(x0, C.c_double), _ptr(y0, C.c_double),
-                    plan.n_steps, plan.every, _ptr(t_out, C.c_double), _ptr(x_out, C.c_double), _ptr(y_out, C.c_double),
-                    C.byref(counts), C.byref(fail), cb)
-    wall = time.perf_counter() - start
-    del keep_alive
-    if rc != 0:
-        raise _solver_error(plan, fail)
-    return RawResult(t_out, x_out, y_out[:, : sys_.n_y], counts.newton, counts.jac, counts.f, counts.g, wall)
+    total = plan.n_steps
+    steps, xs, ys = [np.array([0])], [x[None, :]], [y[None, :]]
+    wall, first, t_start = 0.0, 0, plan.t0
+    for seg in plan.segments:
+        coeffs, keep_alive = _coeff_struct(plan_coefficients(plan, seg), plan)
+        local = np.arange(plan.every, seg.n_steps + 1, plan.every)
+        rows = len(local) + 1 + (local.size == 0 or local[-1] != seg.n_steps)
+        t_out, x_out, y_out = np.empty(rows), np.empty((rows, sys_.n_x)), np.empty((rows, ny))
+        cb = _PROGRESS(lambda done, _n, off=first: progress(off + done, total)) if progress is not None else _PROGRESS()
+        start = time.perf_counter()
+        rc = lib.sd_run(C.addressof(model), C.byref(coeffs), t_start, _ptr(x, C.c_double), _ptr(y, C.c_double),
+                        seg.n_steps, plan.every, _ptr(t_out, C.c_double), _ptr(x_out, C.c_double), _ptr(y_out, C.c_double),
+                        C.byref(counts), C.byref(fail), cb)
+        wall += time.perf_counter() - start
+        del keep_alive
+        if rc != 0:
+            fail.step += first
+            raise _solver_error(plan, fail)
+        steps.append(first + np.append(local, seg.n_steps)[: rows - 1])
+        xs.append(x_out[1:])
+        ys.append(y_out[1:])
+        x, y = np.ascontiguousarray(x_out[-1]), np.ascontiguousarray(y_out[-1])
+        first, t_start = first + seg.n_steps, t_start + seg.n_steps * seg.h
+    stored = np.concatenate(steps)
+    sel = np.searchsorted(stored, plan.grid_indices)
+    x_all, y_all = np.concatenate(xs)[sel], np.concatenate(ys)[sel]
+    return RawResult(plan.times, x_all, y_all[:, : sys_.n_y], counts.newton, counts.jac, counts.f, counts.g, wall)
 
 
 def _solver_error(plan: Plan, fail: _Fail) -> SolverError:

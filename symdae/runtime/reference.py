@@ -20,12 +20,15 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg as sla
 
+from symdae.analysis.structure import equilibrate
 from symdae.errors import FailureInfo, SolverError
 from symdae.runtime.plan import Plan, RawResult, solver_error
 
 log = logging.getLogger(__name__)
 
 Progress = Callable[[int, int], None]
+#: A pivot of the equilibrated loop matrix at or below this is singular (as in sd_stepper.c).
+SINGULAR_PIVOT = 1e-14
 
 
 class _Counters:
@@ -61,26 +64,28 @@ class _OutputSolver:
         self.count.jac += 1
         Jy = np.asarray(self.jac(t, x, y))[np.ix_(idx, idx)]
         A = np.eye(len(idx)) - Jy
-        try:
-            with warnings.catch_warnings():
-                # A singular matrix is reported below as a SolverError, not as a warning.
-                warnings.simplefilter("ignore", sla.LinAlgWarning)
-                lu = sla.lu_factor(A, check_finite=True)
-        except (ValueError, np.linalg.LinAlgError):
-            raise self._fail("singular", t, y, idx, step) from None
-        if np.min(np.abs(np.diag(lu[0]))) <= 1e-14 * max(1.0, np.max(np.abs(A))):
+        if not np.all(np.isfinite(A)):
+            raise self._fail("singular", t, y, idx, step)
+        rs, cs, B = equilibrate(A)
+        with warnings.catch_warnings():
+            # A singular matrix is reported below as a SolverError, not as a warning.
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            lu = sla.lu_factor(B, check_finite=False)
+        if not np.min(np.abs(np.diag(lu[0]))) > SINGULAR_PIVOT:
             raise self._fail("singular", t, y, idx, step)
         for _ in range(plan.newton_max_iter):
             self.count.g += 1
             self.count.newton += 1
             r = y[idx] - np.asarray(self.g(t, x, y)).ravel()[idx]
-            dy = sla.lu_solve(lu, r, check_finite=False)
+            dy = cs * sla.lu_solve(lu, rs * r, check_finite=False)
             y[idx] -= dy
-            if not np.all(np.isfinite(y[idx])):
+            # Converged when every component meets |dy_k| <= tol (1 + |y_k|); NaN counts as infinite.
+            rel = np.nan_to_num(np.abs(dy) / (1.0 + np.abs(y[idx])), nan=np.inf)
+            if not np.all(np.isfinite(rel)):
                 break
-            if affine or np.max(np.abs(dy)) <= plan.newton_tol * (1.0 + np.max(np.abs(y[idx]))):
+            if affine or np.max(rel) <= plan.newton_tol:
                 return
-        worst = idx[int(np.argmax(np.abs(np.nan_to_num(dy, nan=np.inf))))]
+        worst = idx[int(np.argmax(rel))]
         raise self._fail("newton", t, y, np.array([worst]), step)
 
     def _fail(self, kind: str, t: float, y: np.ndarray, idx: np.ndarray, step: int) -> SolverError:
@@ -92,21 +97,13 @@ class _OutputSolver:
 def run(plan: Plan, progress: Progress | None = None) -> RawResult:
     """Integrate with the reference stepper (see the module docstring and :mod:`symdae.runtime.plan`)."""
     sys_ = plan.system
-    cf = plan.coefficients
-    method = plan.method
-    s = method.stage_count
-    h = plan.h
-    c = np.array(method.c)
-    E = [np.asarray(e) for e in cf.E]
-    A = [[np.asarray(a) for a in row] for row in cf.A]
-    B = [np.asarray(b) for b in cf.B]
-    E_end = np.asarray(cf.E_end)
+    s = plan.method.stage_count
+    c = np.array(plan.method.c)
     fbar = plan.fbar
     count = _Counters()
     outputs = _OutputSolver(plan, count)
 
     keep = plan.grid_indices
-    t_out = plan.t0 + h * keep.astype(float)
     x_out = np.empty((len(keep), sys_.n_x))
     y_out = np.empty((len(keep), sys_.n_y))
     x = plan.x0.astype(float).copy()
@@ -114,42 +111,54 @@ def run(plan: Plan, progress: Progress | None = None) -> RawResult:
     x_out[0], y_out[0] = x, y
     slot = 1
     N = np.empty((s, sys_.n_x))
-    report_every = max(1, plan.n_steps // 200)
+    total = plan.n_steps
+    report_every = max(1, total // 200)
     start = time.perf_counter()
-    for n in range(plan.n_steps):
-        tn = plan.t0 + n * h
-        Y = y
-        for i in range(s):
-            ti = tn + c[i] * h
-            if i == 0 and c[0] == 0.0:
-                Xi = x
-            else:
-                Xi = E[i] @ x
-                for j in range(i):
-                    Xi = Xi + h * (A[i][j] @ N[j])
-                Y = outputs.solve(ti, Xi, Y, n + 1)
-            count.f += 1
-            N[i] = np.asarray(fbar(ti, Xi, Y)).ravel()
-        x_new = E_end @ x
-        for i in range(s):
-            x_new = x_new + h * (B[i] @ N[i])
-        _check_divergence(plan, x_new, n + 1, tn + h)
-        y = outputs.solve(tn + h, x_new, Y, n + 1)
-        x = x_new
-        if slot < len(keep) and keep[slot] == n + 1:
-            x_out[slot], y_out[slot] = x, y
-            slot += 1
-        if progress is not None and (n + 1) % report_every == 0:
-            progress(n + 1, plan.n_steps)
+    n, t_start = 0, plan.t0
+    for seg in plan.segments:
+        h = seg.h
+        cf = seg.coefficients
+        E = [np.asarray(e) for e in cf.E]
+        A = [[np.asarray(a) for a in row] for row in cf.A]
+        B = [np.asarray(b) for b in cf.B]
+        E_end = np.asarray(cf.E_end)
+        for k in range(seg.n_steps):
+            tn = t_start + k * h
+            Y = y
+            for i in range(s):
+                ti = tn + c[i] * h
+                if i == 0 and c[0] == 0.0:
+                    Xi = x
+                else:
+                    Xi = E[i] @ x
+                    for j in range(i):
+                        Xi = Xi + h * (A[i][j] @ N[j])
+                    Y = outputs.solve(ti, Xi, Y, n + 1)
+                count.f += 1
+                N[i] = np.asarray(fbar(ti, Xi, Y)).ravel()
+            x_new = E_end @ x
+            for i in range(s):
+                x_new = x_new + h * (B[i] @ N[i])
+            _check_divergence(plan, x_new, sys_.x_names, plan.blowup, n + 1, tn + h)
+            y = outputs.solve(tn + h, x_new, Y, n + 1)
+            _check_divergence(plan, y, sys_.y_names, plan.blowup_y, n + 1, tn + h)
+            x = x_new
+            n += 1
+            if slot < len(keep) and keep[slot] == n:
+                x_out[slot], y_out[slot] = x, y
+                slot += 1
+            if progress is not None and n % report_every == 0:
+                progress(n, total)
+        t_start = t_start + seg.n_steps * h
     wall = time.perf_counter() - start
-    return RawResult(t_out, x_out, y_out, count.newton, count.jac, count.f, count.g, wall)
+    return RawResult(plan.times, x_out, y_out, count.newton, count.jac, count.f, count.g, wall)
 
 
-def _check_divergence(plan: Plan, x: np.ndarray, step: int, t: float) -> None:
-    finite = np.isfinite(x)
-    mag = np.where(finite, np.abs(x), np.inf)
-    if finite.all() and mag.max(initial=0.0) <= plan.blowup:
+def _check_divergence(plan: Plan, v: np.ndarray, names: tuple[str, ...], limit: float, step: int, t: float) -> None:
+    finite = np.isfinite(v)
+    mag = np.where(finite, np.abs(v), np.inf)
+    if finite.all() and mag.max(initial=0.0) <= limit:
         return
     k = int(np.argmax(mag))
-    info = FailureInfo(kind="divergence", step=step, time=float(t), variable=plan.system.x_names[k], value=float(x[k]))
+    info = FailureInfo(kind="divergence", step=step, time=float(t), variable=names[k], value=float(v[k]))
     raise solver_error(plan, info)

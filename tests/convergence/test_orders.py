@@ -40,6 +40,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from symdae.analysis.structure import reduced_rhs, solve_outputs
 from symdae.methods import Method, all_methods
 from symdae.model.submodel import SubmodelBuilder
 from symdae.model.system import System
@@ -141,7 +142,7 @@ def linear_problem() -> Problem:
     for _ in range(3):
         x = rng.standard_normal(4)
         np.testing.assert_allclose(
-            system.reduced_rhs(0.3, x), J @ x, rtol=1e-13, atol=1e-13
+            reduced_rhs(system, 0.3, x), J @ x, rtol=1e-13, atol=1e-13
         )
     np.testing.assert_array_equal(system.S_declared, sla.block_diag(S_FAST, S_SLOW))
     return Problem("linear", system, exact)
@@ -290,7 +291,7 @@ def test_dae_closed_form_satisfies_the_coupled_system() -> None:
         assert abs(np.linalg.det(np.eye(2) - gy)) > 1.05
     # The consistent initial outputs symdae computes are y*(0).
     np.testing.assert_allclose(
-        problem.system.solve_outputs(0.0, problem.system.x0), [1.0, 0.0], atol=1e-13
+        solve_outputs(problem.system, 0.0, problem.system.x0), [1.0, 0.0], atol=1e-13
     )
 
 

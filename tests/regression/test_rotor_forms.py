@@ -26,6 +26,7 @@ rn = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rn)  # type: ignore[union-attr]
 
 loader = pytest.importorskip("symdae.model.loader")
+from symdae.analysis.structure import reduced_jacobian, reduced_rhs, solve_outputs  # noqa: E402
 
 KS_VALUES = (3.0e4, 3.0e5, 3.0e6)
 #: Table 3.4.7 (largest eigenvalue moduli of the monolithic system at t = 0); 3e8 measured.
@@ -60,7 +61,7 @@ NEWTON_TOL = 1e-11
 
 def _dae_reduced_rhs(system, t: float, x: np.ndarray) -> np.ndarray:
     """S x + f(t, x, G(t, x)) with a Newton tolerance suited to the conditioning."""
-    return system.rhs(t, x, system.solve_outputs(t, x, tol=NEWTON_TOL))
+    return system.rhs(t, x, solve_outputs(system, t, x, tol=NEWTON_TOL))
 
 
 def _vec(names, values: dict[str, float]) -> np.ndarray:
@@ -92,7 +93,7 @@ def test_dae_reduced_rhs_equals_monolithic_rhs(Ks):
     dae, mono = _load("rotor.toml", Ks=Ks), _load("rotor_monolithic.toml", Ks=Ks)
     for t, xd in _random_points():
         f_dae = dict(zip(_local(dae.x_names), _dae_reduced_rhs(dae, t, _vec(dae.x_names, xd))))
-        f_mono = mono.reduced_rhs(t, _vec(mono.x_names, xd))
+        f_mono = reduced_rhs(mono, t, _vec(mono.x_names, xd))
         _assert_rel(_vec(mono.x_names, f_dae), f_mono)
 
 
@@ -102,7 +103,7 @@ def test_reduced_rhs_default_newton_converges(Ks):
     dae = _load("rotor.toml", Ks=Ks)
     for t, xd in _random_points():
         x = _vec(dae.x_names, xd)
-        _assert_rel(dae.reduced_rhs(t, x), _dae_reduced_rhs(dae, t, x))
+        _assert_rel(reduced_rhs(dae, t, x), _dae_reduced_rhs(dae, t, x))
 
 
 @pytest.mark.parametrize("Ks", KS_VALUES)
@@ -111,11 +112,11 @@ def test_toml_forms_equal_numpy(Ks):
     dae, mono = _load("rotor.toml", Ks=Ks), _load("rotor_monolithic.toml", Ks=Ks)
     for t, xd in _random_points(seed=99):
         xm = _vec(mono.x_names, xd)
-        _assert_rel(mono.reduced_rhs(t, xm), rn.monolithic_rhs(t, xm, Ks=Ks))
+        _assert_rel(reduced_rhs(mono, t, xm), rn.monolithic_rhs(t, xm, Ks=Ks))
         xdae = _vec(dae.x_names, xd)
         _assert_rel(_dae_reduced_rhs(dae, t, xdae), rn.dae_reduced_rhs(t, xdae, Ks=Ks))
         # consistent outputs G(t, x) (domega1..4, phiRH, omegaRH, alphaRH)
-        y = dict(zip(_local(dae.y_names), dae.solve_outputs(t, xdae, tol=NEWTON_TOL)))
+        y = dict(zip(_local(dae.y_names), solve_outputs(dae, t, xdae, tol=NEWTON_TOL)))
         y_np = rn.dae_outputs(t, xdae, Ks=Ks)
         names = ["domega1", "domega2", "domega3", "domega4", "phiRH", "omegaRH", "alphaRH"]
         _assert_rel(np.array([y[n] for n in names]), y_np)
@@ -142,7 +143,7 @@ def _linearised_moduli(system) -> np.ndarray:
     try:
         from symdae.analysis.structure import linearised_eigenvalues
     except ImportError:  # pragma: no cover - fall back to finite differences
-        J = rn.jacobian_fd(lambda x: system.reduced_rhs(system.t0, x), system.x0)
+        J = rn.jacobian_fd(lambda x: reduced_rhs(system, system.t0, x), system.x0)
         return np.sort(np.abs(np.linalg.eigvals(J)))[::-1]
     return np.sort(np.abs(linearised_eigenvalues(system)))[::-1]
 
@@ -180,7 +181,7 @@ def test_column_trick_348(Ks):
     # for a stiff mast.
     if Ks >= 3.0e6:
         mono = _load("rotor_monolithic.toml", Ks=Ks)
-        J = mono.reduced_jacobian(mono.t0, mono.x0)
+        J = reduced_jacobian(mono, mono.t0, mono.x0)
         i = list(mono.x_names).index("rotor.phiRH_s")
         np.testing.assert_allclose(J[7:, i] / rn.constants(Ks)["ws"] ** 2, col, rtol=0.01, atol=0.5)
 
@@ -192,7 +193,7 @@ def test_water_tanks_against_analytic_solution():
     assert list(s.x_names) == ["tank1.x", "tank2.x"]
     np.testing.assert_allclose(s.x0, [1.0, 0.5])
     for x1, x2 in [(1.0, 0.5), (0.3, 2.0), (-1.0, 0.0)]:
-        f = s.reduced_rhs(0.0, np.array([x1, x2]))
+        f = reduced_rhs(s, 0.0, np.array([x1, x2]))
         np.testing.assert_allclose(f, [(beta * alpha - alpha) * x1, (alpha - beta * alpha) * x1], rtol=1e-12)
     s2 = _load("water_tanks.toml", alpha=0.2, beta=0.9)
-    np.testing.assert_allclose(s2.reduced_rhs(0.0, s2.x0), [(0.18 - 0.2) * 1.0, (0.2 - 0.18) * 1.0], rtol=1e-12)
+    np.testing.assert_allclose(reduced_rhs(s2, 0.0, s2.x0), [(0.18 - 0.2) * 1.0, (0.2 - 0.18) * 1.0], rtol=1e-12)

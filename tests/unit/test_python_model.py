@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.analysis.structure import check
+from symdae.analysis.structure import check, reduced_rhs
 from symdae.errors import ParameterError
 from symdae.model.loader import load
 from symdae.model.system import System
@@ -38,7 +38,7 @@ def test_python_form_equals_toml(overrides: dict[str, float]) -> None:
     for t, x, y in _points():
         np.testing.assert_allclose(py.rhs(t, x, y), toml.rhs(t, x, y), rtol=1e-15, atol=1e-15)
         np.testing.assert_allclose(py.outputs(t, x, y), toml.outputs(t, x, y), rtol=1e-15, atol=1e-15)
-        np.testing.assert_allclose(py.reduced_rhs(t, x), toml.reduced_rhs(t, x), rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(reduced_rhs(py, t, x), reduced_rhs(toml, t, x), rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(np.array(py.jac_g_y(t, x, y)), np.array(toml.jac_g_y(t, x, y)))
 
 
@@ -47,7 +47,7 @@ def test_overrides_reach_build() -> None:
     assert s.parameters["alpha"] == 0.2 and s.parameters["beta"] == 0.3
     np.testing.assert_array_equal(s.x0, [4.0, 0.5])
     # x1' = (beta*alpha - alpha) x1 at y = G(x).
-    np.testing.assert_allclose(s.reduced_rhs(0.0, np.array([1.0, 0.0])), [0.3 * 0.2 - 0.2, 0.2 - 0.3 * 0.2], rtol=1e-15)
+    np.testing.assert_allclose(reduced_rhs(s, 0.0, np.array([1.0, 0.0])), [0.3 * 0.2 - 0.2, 0.2 - 0.3 * 0.2], rtol=1e-15)
 
 
 def test_with_parameters_on_python_form() -> None:

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from symdae.analysis.report import analyze, predict_h_max
+from symdae.analysis.structure import reduced_jacobian, solve_outputs
 from symdae.analysis.split import CANDIDATES, STRATEGIES, fbar_function, make_split
 from symdae.errors import SplitError
 from symdae.methods import get_method
@@ -105,7 +106,7 @@ def test_column_without_parameter_takes_dominant_columns(systems):
 
 def test_block_and_full(systems):
     system = systems["rotor.toml"]
-    J = system.reduced_jacobian(system.t0, system.x0, system.solve_outputs(system.t0, system.x0, tol=1e-11))
+    J = reduced_jacobian(system, system.t0, system.x0, solve_outputs(system, system.t0, system.x0, tol=1e-11))
     full = make_split(system, "full").S
     np.testing.assert_allclose(full, J, rtol=1e-9, atol=1e-9 * np.max(np.abs(J)))
     block = make_split(system, "block").S

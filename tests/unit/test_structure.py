@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symdae.analysis.structure import COND_LIMIT, check, newton_outputs, output_structure
+from symdae.analysis.structure import COND_LIMIT, check, newton_outputs, output_structure, reduced_jacobian, reduced_rhs
 from symdae.errors import IndexError1
 from symdae.model.loader import load
 from symdae.model.submodel import SubmodelBuilder
@@ -136,11 +136,22 @@ def test_consistent_y0_by_newton() -> None:
 
 
 def test_condition_number() -> None:
+    """Index 1 is judged per loop, on the equilibrated loop matrix (direct outputs do not enter)."""
     s = three_submodels()
     rep = check(s)
-    A = np.eye(5) - np.array(s.jac_g_y(s.t0, s.x0, rep.y0))
-    assert rep.cond_I_minus_gy == pytest.approx(np.linalg.cond(A), rel=1e-12)
-    assert rep.index1 and 1.0 < rep.cond_I_minus_gy < 10.0
+    gy = np.array(s.jac_g_y(s.t0, s.x0, rep.y0))
+    expected = []
+    for block in rep.structure.loops:
+        idx = np.array(block.indices)
+        A = np.eye(len(idx)) - gy[np.ix_(idx, idx)]
+        r = 2.0 ** -np.frexp(np.abs(A).max(axis=1))[1]
+        B = r[:, None] * A
+        c = 2.0 ** -np.frexp(np.abs(B).max(axis=0))[1]
+        expected.append(np.linalg.cond(B * c[None, :]))
+    assert len(rep.loop_conditions) == len(rep.structure.loops) == 2
+    np.testing.assert_allclose(rep.loop_conditions, expected, rtol=1e-12)
+    assert rep.cond_I_minus_gy == max(expected)
+    assert rep.index1 and 1.0 <= rep.cond_I_minus_gy < 10.0
 
 
 def test_eigenvalues_sorted_by_modulus() -> None:
@@ -150,9 +161,9 @@ def test_eigenvalues_sorted_by_modulus() -> None:
     assert np.all(np.diff(mod) <= 1e-12)
     # Against a finite-difference Jacobian of the reduced rhs F(t0, x) = f(t0, x, G(t0, x)).
     x0, eps = s.x0, 1e-6
-    J = np.column_stack([(s.reduced_rhs(s.t0, x0 + eps * e) - s.reduced_rhs(s.t0, x0 - eps * e)) / (2 * eps) for e in np.eye(3)])
+    J = np.column_stack([(reduced_rhs(s, s.t0, x0 + eps * e) - reduced_rhs(s, s.t0, x0 - eps * e)) / (2 * eps) for e in np.eye(3)])
     np.testing.assert_allclose(np.sort_complex(rep.eigenvalues), np.sort_complex(np.linalg.eigvals(J)), atol=1e-7)
-    np.testing.assert_allclose(s.reduced_jacobian(s.t0, x0), J, atol=1e-7)
+    np.testing.assert_allclose(reduced_jacobian(s, s.t0, x0), J, atol=1e-7)
 
 
 def test_singular_self_loop_is_not_index1() -> None:
@@ -189,8 +200,8 @@ def test_water_tanks_structure(tanks: System) -> None:
     assert [tanks.y_names[i] for i in rep.structure.direct] == ["tank1.y", "tank2.y"]
     np.testing.assert_allclose(rep.y0, [alpha * x1, beta * alpha * x1], rtol=1e-15)
     assert rep.index1
-    A = np.array([[1.0, 0.0], [-beta, 1.0]])
-    assert rep.cond_I_minus_gy == pytest.approx(np.linalg.cond(A), rel=1e-12)
+    # No loops: I - dg/dy = [[1, 0], [-beta, 1]] is unit triangular, regular whatever beta is.
+    assert rep.loop_conditions == () and rep.cond_I_minus_gy == 1.0
     np.testing.assert_allclose(rep.eigenvalues, [beta * alpha - alpha, 0.0], atol=1e-15)
 
 
@@ -202,7 +213,7 @@ def test_water_tanks_reduced_rhs_is_monolithic(overrides: dict[str, float]) -> N
     for _ in range(10):
         t, x = rng.uniform(0, 10), rng.normal(size=2)
         mono = np.array([(beta * alpha - alpha) * x[0], (alpha - beta * alpha) * x[0]])  # (B.2)
-        np.testing.assert_allclose(s.reduced_rhs(t, x), mono, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(reduced_rhs(s, t, x), mono, rtol=1e-14, atol=1e-15)
     np.testing.assert_allclose(check(s).eigenvalues, [beta * alpha - alpha, 0.0], atol=1e-14)
 
 
@@ -213,7 +224,7 @@ def test_water_tanks_integrated_matches_analytic(overrides: dict[str, float]) ->
     x10, x20 = s.x0
     lam = beta * alpha - alpha
     ts = np.linspace(0.0, 10.0, 21)
-    sol = solve_ivp(lambda t, x: s.reduced_rhs(t, x), (0.0, 10.0), s.x0, method="DOP853", t_eval=ts, rtol=1e-12, atol=1e-14)
+    sol = solve_ivp(lambda t, x: reduced_rhs(s, t, x), (0.0, 10.0), s.x0, method="DOP853", t_eval=ts, rtol=1e-12, atol=1e-14)
     assert sol.success
     exact = np.vstack([x10 * np.exp(lam * ts), -x10 * np.exp(lam * ts) + x10 + x20])  # (B.3)
     np.testing.assert_allclose(sol.y, exact, atol=1e-9, rtol=0)

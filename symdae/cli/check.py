@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
             "direct_outputs": direct,
             "index1": rep.index1,
             "cond_I_minus_gy": rep.cond_I_minus_gy,
+            "loop_conditions": list(rep.loop_conditions),
             "t0": system.t0,
             "x0": dict(zip(system.x_names, system.x0.tolist(), strict=True)),
             "y0": dict(zip(system.y_names, rep.y0.tolist(), strict=True)),
@@ -54,11 +55,11 @@ def run(args: argparse.Namespace) -> int:
     for inp, out in system.connections.items():
         print(f"    {inp} <- {out}")
     print(f"  algebraic loops: {len(loops)}")
-    for lp in loops:
-        print("    [" + ", ".join(lp) + "]")
+    for lp, cond in zip(loops, rep.loop_conditions, strict=True):
+        print("    [" + ", ".join(lp) + f"]  equilibrated cond(I - dg_L/dy_L) = {cond:.4g}")
     print(f"  direct outputs (no Newton): {', '.join(direct) or 'none'}")
     verdict = "index 1" if rep.index1 else "NOT index 1"
-    print(f"  I - dg/dy at t0: {verdict}, condition number {rep.cond_I_minus_gy:.4g}")
+    print(f"  I - dg/dy at t0: {verdict} (every loop regular), largest loop condition number {rep.cond_I_minus_gy:.4g}")
     for name, v in zip(system.y_names, rep.y0, strict=True):
         print(f"    y0 {name} = {v:.10g}")
     show = rep.eigenvalues[: args.eigs]

@@ -82,6 +82,25 @@ def content_hash(sources: Mapping[str, str], cc_id: str, flags: tuple[str, ...])
     return h.hexdigest()
 
 
+def compile_shared(c_files: list[Path], library: Path, what: str) -> None:
+    """Compile C files into the shared library ``library`` with :func:`compiler` and ``CFLAGS``.
+
+    Raises
+    ------
+    BuildError
+        If the compiler cannot be run or fails (its stderr is in the message).
+    """
+    cc = compiler()
+    cmd = [*cc, *CFLAGS, "-shared", "-o", str(library), *(str(f) for f in c_files), "-lm"]
+    log.info("compiling %s", " ".join(cmd))
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise BuildError(f"running the C compiler failed: {exc}") from None
+    if proc.returncode != 0 or not library.is_file():
+        raise BuildError(f"C compiler '{cc[0]}' failed (exit {proc.returncode}) building {what}", proc.stderr or proc.stdout)
+
+
 @dataclass(frozen=True)
 class Build:
     """A built model library."""
@@ -124,15 +143,7 @@ def build_library(system: System, structure: Structure | None = None, root: Path
     try:
         for name, text in sources.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        c_files = sorted(str(tmp / n) for n in sources if n.endswith(".c"))
-        cmd = [*cc, *CFLAGS, "-shared", "-o", str(tmp / LIBRARY), *c_files, "-lm"]
-        log.info("compiling %s", " ".join(cmd))
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            raise BuildError(f"running the C compiler failed: {exc}") from None
-        if proc.returncode != 0 or not (tmp / LIBRARY).is_file():
-            raise BuildError(f"C compiler '{cc[0]}' failed (exit {proc.returncode}) building {system.name}", proc.stderr or proc.stdout)
+        compile_shared(sorted(tmp / n for n in sources if n.endswith(".c")), tmp / LIBRARY, system.name)
         manifest = {
             "model": system.name,
             "source": system.source,

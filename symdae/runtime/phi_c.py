@@ -1,0 +1,188 @@
+"""ctypes binding of the C phi-function kernel ``runtime/c/sd_phi.c`` (tests, benchmarks).
+
+The stepper calls the kernel from C; this module compiles ``sd_phi.c`` on its own into a
+shared library (with the compiler and flags of :mod:`symdae.codegen.build`) and exposes
+each C function on NumPy arrays, so that it can be checked against
+:mod:`symdae.methods.phi` and timed.  :func:`taylor_theta` derives the kernel's table of
+scaling thresholds (``sd_phi_theta``), so the table in C can be checked against its
+definition.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import math
+from pathlib import Path
+
+import numpy as np
+
+from symdae.codegen.build import compile_shared
+from symdae.codegen.emit import stepper_sources
+from symdae.errors import SolverError
+from symdae.runtime.coeff_table import TableauData
+
+PHI_FILES = ("sd_phi.c", "sd_phi.h")
+LIBRARY = "libsdphi.so"
+#: The ``SD_PHI_*`` constants of sd_phi.h.
+PMAX, NDEG, OK = 6, 4, 0
+#: ``SD_PHI_WORK(n) = WORK_MATRICES n^2``.
+WORK_MATRICES = 5
+#: Unit roundoff of IEEE double, the target of the truncation bound.
+UNIT_ROUNDOFF = 2.0**-53
+
+_D = C.POINTER(C.c_double)
+_I = C.POINTER(C.c_int)
+
+
+class _Tableau(C.Structure):
+    _fields_ = [("ns", C.c_int), ("nc", C.c_int), ("pmax", C.c_int), ("c", _D), ("start", _I), ("w", _D), ("k", _I), ("ic", _I)]
+
+
+def _dp(a: np.ndarray) -> C._Pointer:
+    return a.ctypes.data_as(_D)
+
+
+def _ip(a: np.ndarray) -> C._Pointer:
+    return a.ctypes.data_as(_I)
+
+
+def taylor_bound(theta: float, d: int, p: int) -> float:
+    """Relative truncation bound of the kernel's Taylor approximants at ``||X||_1 = theta``.
+
+    ``max_k k! e^theta sum_{j > d+p-k} theta^j / (j+k)!`` for ``k = 0..p``: the degree-``d``
+    Taylor polynomial of ``phi_p`` and, by the recurrence ``T_k = X T_{k+1} + I/k!``, that
+    of degree ``d + p - k`` of ``phi_k`` (sd_phi.c, after Skaflestad & Wright, Appl. Numer.
+    Math. 59 (2009) and Higham, SIAM J. Matrix Anal. Appl. 26 (2005)).  The factor
+    ``k! e^theta`` bounds ``1 / ||phi_k(X)||`` (see :func:`taylor_theta`).
+    """
+    worst = 0.0
+    for k in range(p + 1):
+        first = d + p - k + 1
+        tail = math.fsum(math.exp(j * math.log(theta) - math.lgamma(j + k + 1)) for j in range(first, first + 80))
+        worst = max(worst, math.factorial(k) * math.exp(theta) * tail)
+    return worst
+
+
+def taylor_theta(d: int, p: int, u: float = UNIT_ROUNDOFF) -> float:
+    """Largest ``theta`` with :func:`taylor_bound` ``<= u`` (bisection; the bound increases).
+
+    Notes
+    -----
+    The bound is relative because ``||phi_k(X)|| >= rho(phi_k(X)) >= min_{|z| <= theta}
+    |phi_k(z)|``, which is at least ``e^-theta / k!`` for the thresholds in the table (the
+    tests check this on the circle ``|z| = theta``, where the minimum modulus of the
+    zero-free ``phi_k`` lies).
+    """
+    lo, hi = 1e-6, 50.0
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        if taylor_bound(mid, d, p) <= u:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+class PhiKernel:
+    """The compiled kernel; every method mirrors one C function of sd_phi.h.
+
+    Parameters
+    ----------
+    library : Path
+        A shared library built by :func:`build_phi_kernel`.
+    """
+
+    def __init__(self, library: Path) -> None:
+        lib = C.CDLL(str(library))
+        lib.sd_phi_dense.argtypes = [C.c_int, C.c_int, _D, _D, _D]
+        lib.sd_phi_table.argtypes = [C.c_int, C.c_int, _D, C.c_int, _D, _D, _D]
+        lib.sd_phi_scalar.argtypes = [C.c_int, C.c_double, _D]
+        lib.sd_phi_2x2.argtypes = [C.c_int, _D, _D]
+        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D]
+        lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D, _D]
+        self._lib = lib
+        self.degrees = tuple((C.c_int * NDEG).in_dll(lib, "sd_phi_degree"))
+        self.theta = np.ctypeslib.as_array((C.c_double * (NDEG * (PMAX + 1))).in_dll(lib, "sd_phi_theta")).reshape(PMAX + 1, NDEG).copy()
+
+    @staticmethod
+    def _check(rc: int, what: str) -> None:
+        if rc != OK:
+            raise SolverError(f"{what} returned error code {rc}")
+
+    def dense(self, Z: np.ndarray, p: int) -> np.ndarray:
+        """``sd_phi_dense``: ``out[k] = phi_k(Z)``, shape ``(p+1, n, n)``."""
+        Z = np.ascontiguousarray(Z, dtype=float)
+        n = Z.shape[0]
+        out = np.empty((p + 1, n, n))
+        work = np.empty(WORK_MATRICES * n * n)
+        self._check(self._lib.sd_phi_dense(n, p, _dp(Z), _dp(out), _dp(work)), "sd_phi_dense")
+        return out
+
+    def table(self, Z: np.ndarray, p: int, cs: np.ndarray) -> np.ndarray:
+        """``sd_phi_table``: ``out[i, k] = phi_k(cs[i] Z)``, shape ``(len(cs), p+1, n, n)``."""
+        Z = np.ascontiguousarray(Z, dtype=float)
+        cs = np.ascontiguousarray(cs, dtype=float)
+        n = Z.shape[0]
+        out = np.empty((len(cs), p + 1, n, n))
+        work = np.empty(WORK_MATRICES * n * n)
+        self._check(self._lib.sd_phi_table(n, p, _dp(Z), len(cs), _dp(cs), _dp(out), _dp(work)), "sd_phi_table")
+        return out
+
+    def scalar(self, z: float, p: int) -> np.ndarray:
+        """``sd_phi_scalar``: ``phi_0(z)..phi_p(z)``."""
+        out = np.empty(p + 1)
+        self._check(self._lib.sd_phi_scalar(p, float(z), _dp(out)), "sd_phi_scalar")
+        return out
+
+    def pair(self, Z: np.ndarray, p: int) -> np.ndarray:
+        """``sd_phi_2x2``: ``out[k] = phi_k(Z)`` for a real 2 x 2 ``Z``."""
+        Z = np.ascontiguousarray(Z, dtype=float)
+        out = np.empty((p + 1, 2, 2))
+        self._check(self._lib.sd_phi_2x2(p, _dp(Z), _dp(out)), "sd_phi_2x2")
+        return out
+
+    def coeffs_dense(self, tab: TableauData, hS: np.ndarray) -> np.ndarray:
+        """``sd_phi_coeffs_dense``: entry-ordered matrices, shape ``(n_entry, n, n)``."""
+        hS = np.ascontiguousarray(hS, dtype=float)
+        n = hS.shape[0]
+        out = np.empty((tab.n_entry, n, n))
+        work = np.empty(len(tab.c) * (tab.pmax + 1) * n * n + WORK_MATRICES * n * n)
+        with _Struct(tab) as st:
+            self._check(self._lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
+        return out
+
+    def coeffs_lowrank(self, tab: TableauData, hL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``sd_phi_coeffs_lowrank``: ``(sigma, D)``, entry ``e`` is ``sigma[e] I + V D[e] W^T``."""
+        hL = np.ascontiguousarray(hL, dtype=float)
+        r = hL.shape[0]
+        sigma = np.empty(tab.n_entry)
+        D = np.empty((tab.n_entry, r, r))
+        work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r)
+        with _Struct(tab) as st:
+            self._check(self._lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
+        return sigma, D
+
+
+class _Struct:
+    """An ``sd_tableau`` pointing into the arrays of a :class:`TableauData` (kept alive)."""
+
+    def __init__(self, tab: TableauData) -> None:
+        self._keep = [np.ascontiguousarray(a, dtype=dt) for a, dt in ((tab.c, float), (tab.start, np.int32), (tab.w, float), (tab.k, np.int32), (tab.ic, np.int32))]
+        c, start, w, k, ic = self._keep
+        self.struct = _Tableau(tab.ns, len(c), tab.pmax, _dp(c), _ip(start), _dp(w), _ip(k), _ip(ic))
+
+    def __enter__(self) -> C._Pointer:
+        return C.byref(self.struct)
+
+    def __exit__(self, *exc: object) -> None:
+        self._keep.clear()
+
+
+def build_phi_kernel(folder: Path) -> PhiKernel:
+    """Compile sd_phi.c into ``folder/libsdphi.so`` (see :func:`compile_shared`) and load it."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in stepper_sources(PHI_FILES).items():
+        (folder / name).write_text(text, encoding="utf-8")
+    compile_shared([folder / "sd_phi.c"], folder / LIBRARY, "sd_phi")
+    return PhiKernel(folder / LIBRARY)

@@ -1,12 +1,19 @@
 """Shared helpers of the benchmark scripts (one piece of code per idea).
 
-* :func:`rms_error` - relative RMS error of thesis Definition A.3.5;
+* :func:`rel_rms` - the relative RMS error of thesis Definition A.3.5, and
+  :func:`rms_errors` - its two conventions for several variables (the thesis's mean of
+  the per-variable errors, and all variables stacked), the only error functions of the
+  benchmarks (tests/benchmarks/test_error_function.py tests them);
+* :func:`omega_s`, :func:`phi_columns`, :func:`rotor_column_split` - rotor facts from the
+  model files;
+* :data:`JIT_OPTIONS`, :func:`jit_function` - CasADi's JIT, one setting for all;
+* :func:`reference` - the one way to get a rotor reference: cached (``benchmarks/data/``
+  for the work-precision grid), computed on demand with :func:`make_reference`;
 * :func:`timed` / :func:`median_time` - wall-clock timing as the median of repeats;
-* :func:`reference` - the cached high-accuracy rotor reference (``benchmarks/data/``),
-  computed once on demand with :func:`make_reference`;
 * :func:`markdown_table`, :func:`fmt` - tables for stdout and Markdown files;
 * :func:`write_json` - JSON with NumPy scalars/arrays and non-finite numbers handled;
-* :func:`machine` - the machine and package versions a result was measured with.
+* :func:`machine`, :func:`load_average` - the machine, its load and the package versions
+  a result was measured with.
 
 Scripts in ``benchmarks/`` import this module as ``common`` (the script's directory is
 on ``sys.path`` when run as ``python benchmarks/<script>.py``).
@@ -23,6 +30,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -42,41 +50,107 @@ PHI = ("phi1", "phi2", "phi3", "phi4")
 #: Output grid spacing of the work-precision comparison [s] and end time.
 DT_OUT = 0.01
 T_END = 10.0
+#: CasADi's JIT through the system C compiler (the PyPI wheel ships no clang JIT plugin):
+#: for every JIT-compiled CasADi Function and integrator of the benchmarks.
+JIT_OPTIONS: dict[str, Any] = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}}
 
 if str(ROOT) not in sys.path:  # run from a fresh clone without installing
     sys.path.insert(0, str(ROOT))
 
 
 # ----------------------------------------------------------------------------- errors
-def rms_error(approx: np.ndarray, exact: np.ndarray) -> float:
-    """Relative RMS error of thesis Definition A.3.5.
+def rel_rms(approx: np.ndarray, exact: np.ndarray) -> float:
+    r"""Relative RMS error of thesis Definition A.3.5.
 
-    ``sqrt(sum_k |x_k - x(t_k)|^2 / sum_k |x(t_k)|^2)`` over all grid points ``k``; for
-    several variables (columns) the sums run over all entries, i.e. the variables are
-    stacked into one vector (the variables here have the same unit and scale).  Complex
-    values are allowed.  Non-finite approximations give ``inf``.
+    The thesis (Appendix A.3, Definition A.3.5, text extracted from the PDF) defines, for
+    an approximation ``x_0, ..., x_N`` of a scalar solution ``x(t)`` after ``N`` steps,
+
+    .. math::
+
+        \varepsilon(x) = \sqrt{\frac{\sum_{k=0}^{N} [x_k - x(t_k)]^2}{\sum_{k=0}^{N} [x(t_k)]^2}},
+
+    i.e. the root of the error's sum of squares over the reference's sum of squares, both
+    over all ``N + 1`` grid points including ``t_0`` (it is relative, not a mean: the
+    ``1/(N + 1)`` factors cancel).  For an array of any shape the sums run over all its
+    entries, so a 2-D ``approx`` gives the *stacked* error of all columns as one vector
+    (:func:`rms_errors` gives the thesis's convention for several variables beside it).
+    Complex values enter through ``|.|^2``.
+
+    Parameters
+    ----------
+    approx, exact
+        Arrays of the same shape: the approximation and the reference on the same grid.
+
+    Returns
+    -------
+    float
+        The relative RMS error; ``inf`` if ``approx`` has a non-finite entry.
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ or ``exact`` is identically zero (the relative error is then
+        undefined; no absolute error is returned under this name).
     """
     a = np.asarray(approx)
     e = np.asarray(exact)
     if a.shape != e.shape:
-        raise ValueError(f"rms_error: shapes differ, {a.shape} vs {e.shape}")
+        raise ValueError(f"rel_rms: shapes differ, {a.shape} vs {e.shape}")
+    den = float(np.sum(np.abs(e) ** 2))
+    if den == 0.0:
+        raise ValueError("rel_rms: the reference is identically zero, a relative error is undefined")
     if not np.all(np.isfinite(a)):
         return math.inf
-    den = float(np.sum(np.abs(e) ** 2))
-    num = float(np.sum(np.abs(a - e) ** 2))
-    return math.sqrt(num / den) if den > 0 else math.sqrt(num)
+    return math.sqrt(float(np.sum(np.abs(a - e) ** 2)) / den)
 
 
-def phi_rms(approx: np.ndarray, exact: np.ndarray) -> float:
-    """The thesis's error for several variables: the mean of the per-variable RMS errors.
+@dataclass(frozen=True)
+class RmsErrors:
+    """The errors of several variables (columns) against a reference, in two conventions.
 
-    Definition A.3.5 applied to each column (phi1..phi4) separately, then averaged.  This is
-    the convention that reproduces the thesis's Table 3.4.3 (e.g. HEERK4, h = 1e-3: 7.31e-6
-    vs the thesis's 7.3e-6; the stacked error of :func:`rms_error` gives 5.2e-6), so the
-    benchmarks report it as "RMS error"; the stacked value is kept beside it.
+    Attributes
+    ----------
+    thesis
+        The thesis's convention: the mean of the per-variable errors :func:`rel_rms`
+        (for the rotor, the mean of the four per-blade errors of phi1..phi4).  It reproduces
+        the thesis's Table 3.4.3 (HEERK4, h = 1e-3: 7.31e-6 against the printed 7.3e-6);
+        this is the error the benchmarks compare with their targets.
+    stacked
+        :func:`rel_rms` of all variables stacked into one vector (5.2e-6 in that example).
+    per_variable
+        :func:`rel_rms` of each column.
     """
-    a, e = np.atleast_2d(np.asarray(approx).T).T, np.atleast_2d(np.asarray(exact).T).T
-    return float(np.mean([rms_error(a[:, j], e[:, j]) for j in range(e.shape[1])]))
+
+    thesis: float
+    stacked: float
+    per_variable: tuple[float, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON fields of a result row: ``rel_rms`` (thesis), ``rel_rms_stacked``, ``rel_rms_per_variable``."""
+        return {"rel_rms": self.thesis, "rel_rms_stacked": self.stacked, "rel_rms_per_variable": list(self.per_variable)}
+
+
+def rms_errors(approx: np.ndarray, exact: np.ndarray) -> RmsErrors:
+    """The relative RMS errors (Definition A.3.5) of the columns of ``approx`` against ``exact``.
+
+    Parameters
+    ----------
+    approx, exact
+        ``(N + 1) x m`` arrays (grid points x variables) of the same shape; a 1-D array is
+        one variable.
+
+    Returns
+    -------
+    RmsErrors
+        The thesis's mean of the per-column errors, the stacked error and the per-column errors.
+    """
+    a, e = np.asarray(approx), np.asarray(exact)
+    if a.shape != e.shape:
+        raise ValueError(f"rms_errors: shapes differ, {a.shape} vs {e.shape}")
+    if a.ndim == 1:
+        a, e = a[:, None], e[:, None]
+    per = tuple(rel_rms(a[:, j], e[:, j]) for j in range(e.shape[1]))
+    return RmsErrors(thesis=float(np.mean(per)), stacked=rel_rms(a, e), per_variable=per)
 
 
 # ----------------------------------------------------------------------------- timing
@@ -107,107 +181,38 @@ def median(values: Sequence[float]) -> float:
     return float(statistics.median(values))
 
 
-# ----------------------------------------------------------------------------- reference
-def ks_tag(Ks: float) -> str:
-    """``3e4`` style tag of a stiffness level for file names."""
-    m, e = f"{Ks:.0e}".split("e")
-    return f"{m}e{int(e)}"
+# ----------------------------------------------------------------------------- rotor
+def omega_s(Ks: float) -> float:
+    """The mast frequency omega_s of the rotor at mast stiffness ``Ks``, from the model's parameters.
 
+    ``omega_s = sqrt(Ks / (4 (a + b)^2 mb + 4 Izb))`` (thesis (C.2.1); the ``ws`` of
+    models/rotor.toml), with ``a, b, mb, Izb`` read from models/rotor.toml (the
+    monolithic form has the same parameters).
 
-def reference_path(Ks: float) -> Path:
-    return DATA / f"rotor_reference_ks{ks_tag(Ks)}.csv"
+    Parameters
+    ----------
+    Ks
+        Mast stiffness [N m/rad].
 
-
-REFERENCE_RTOL, REFERENCE_ATOL = 1e-13, 1e-15
-
-
-def dop853_phi(Ks: float, t_eval: np.ndarray, rtol: float, atol: float) -> tuple[np.ndarray, int]:
-    """phi1..phi4 of the monolithic rotor on ``t_eval`` with SciPy DOP853 (rhs JIT-compiled by CasADi)."""
-    import casadi as ca
-    from scipy.integrate import solve_ivp
-
+    Returns
+    -------
+    float
+        omega_s [rad/s] (3.91 for Ks = 3e4).
+    """
     from symdae.model.loader import load
 
-    s = load(ROTOR_MONO, Ks=Ks)
-    assert s.n_y == 0, "the monolithic model must have no outputs"
-    args = ("ref_f", [s.t_sym, s.x_sym], [s.numeric(s.f_sym)])
-    try:
-        f = ca.Function(*args, {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}})
-    except RuntimeError:
-        f = ca.Function(*args)
-    sol = solve_ivp(lambda t, x: np.asarray(f(t, x)).ravel(), (t_eval[0], t_eval[-1]), s.x0, method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
-    if not sol.success:
-        raise RuntimeError(f"DOP853 failed for Ks = {Ks:g}: {sol.message}")
-    cols = [s.x_index[f"rotor.{p}"] for p in PHI]
-    return sol.y[cols].T, int(sol.nfev)
+    p = load(ROTOR_DAE, Ks=Ks).parameters
+    return math.sqrt(p["Ks"] / (4 * (p["a"] + p["b"]) ** 2 * p["mb"] + 4 * p["Izb"]))
 
 
-def make_reference(Ks: float, until: float = T_END, dt: float = DT_OUT) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
-    """Compute the rotor reference for one ``Ks`` (independent of symdae's integrators).
+def phi_columns(system: Any) -> list[int]:
+    """Indices of the blade angles phi1..phi4 in the state vector of either rotor form.
 
-    The monolithic form models/rotor_monolithic.toml (an ODE) is integrated with SciPy's
-    ``solve_ivp`` DOP853 at rtol = 1e-13, atol = 1e-15 on the output grid (the approach of
-    benchmarks/make_rotor_reference.py; here the rhs is a JIT-compiled CasADi Function for
-    speed).  Two checks go into the info dict: the same solver at rtol 1e-11 (self-convergence)
-    and CasADi/SUNDIALS CVODES (BDF, reltol 1e-12, abstol 1e-14), as relative RMS differences.
+    The DAE form (models/rotor.toml) names them ``blades.phi<i>``, the monolithic form
+    ``rotor.phi<i>``.
     """
-    n = int(round(until / dt))
-    t = np.arange(n + 1) * dt
-    t0 = time.perf_counter()
-    phi, nfev = dop853_phi(Ks, t, REFERENCE_RTOL, REFERENCE_ATOL)
-    info: dict[str, Any] = {"Ks": Ks, "solver": "scipy solve_ivp DOP853 (monolithic form)", "rtol": REFERENCE_RTOL, "atol": REFERENCE_ATOL, "nfev": nfev, "wall_s": time.perf_counter() - t0}
-    phi_l, _ = dop853_phi(Ks, t, 1e-11, 1e-13)
-    info["dop853_1e-11_rms_difference"] = rms_error(phi_l, phi)
-    try:
-        info["cvodes_1e-12_rms_difference"] = rms_error(_cvodes_check(Ks, t), phi)
-    except Exception as exc:  # the check is informative only
-        info["cvodes_check_error"] = str(exc)
-    return t, phi, info
-
-
-def _cvodes_check(Ks: float, t: np.ndarray) -> np.ndarray:
-    """phi1..phi4 of the monolithic rotor on ``t`` with CasADi CVODES at reltol 1e-12 (a cross-check)."""
-    import casadi as ca
-
-    from symdae.model.loader import load
-
-    s = load(ROTOR_MONO, Ks=Ks)
-    dae = {"x": s.x_sym, "t": s.t_sym, "ode": s.numeric(s.f_sym)}
-    F = ca.integrator("ref_check", "cvodes", dae, float(t[0]), t, {"reltol": 1e-12, "abstol": 1e-14, "max_num_steps": 10**7})
-    xs = np.array(F(x0=s.x0)["xf"])
-    cols = [s.x_index[f"rotor.{p}"] for p in PHI]
-    return xs[cols, :].T
-
-
-def reference(Ks: float, compute: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """The cached reference ``(t, phi)`` (phi: ``len(t) x 4``) for one ``Ks``.
-
-    Reads ``benchmarks/data/rotor_reference_ks<Ks>.csv``; if it is missing and ``compute``
-    is true, computes and writes it (see :func:`make_reference` and benchmarks/data/README.md).
-    """
-    path = reference_path(Ks)
-    if not path.exists():
-        if not compute:
-            raise FileNotFoundError(f"{path} missing: run python benchmarks/work_precision.py --make-reference")
-        t, phi, info = make_reference(Ks)
-        save_reference(path, t, phi)
-        print(f"[reference] wrote {path.relative_to(ROOT)}: {info}", flush=True)
-    data = np.loadtxt(path, delimiter=",", skiprows=1)
-    return data[:, 0], data[:, 1:]
-
-
-def save_reference(path: Path, t: np.ndarray, phi: np.ndarray) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, np.column_stack([t, phi]), delimiter=",", header="t," + ",".join(PHI), comments="", fmt=["%.6g"] + ["%.16e"] * phi.shape[1])
-
-
-def on_grid(t_ref: np.ndarray, t: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Indices ``i`` into ``t`` with ``t[i]`` equal (to ``tol``) to each point of ``t_ref``; raises if any is missing."""
-    idx = np.searchsorted(t, t_ref - tol)
-    idx = np.clip(idx, 0, len(t) - 1)
-    if np.any(np.abs(t[idx] - t_ref) > tol):
-        raise ValueError("solution grid does not contain the reference grid")
-    return idx
+    prefix = system.submodels[0].name
+    return [system.x_index[f"{prefix}.{p}"] for p in PHI]
 
 
 def rotor_column_split(system: Any) -> Any:
@@ -225,6 +230,182 @@ def rotor_column_split(system: Any) -> Any:
     rows = [system.x_index[f"rotor.{v}"] for v in ("vxF", "vyF", "omega1", "omega2", "omega3", "omega4", "omegaRH_s")]
     S[rows, c] = J[rows, c]
     return Split("column(3.4.8)", S, "thesis (3.4.8): phiRH_s column of df/dx at (t0, x0), velocity rows")
+
+
+def jit_function(name: str, inputs: list[Any], outputs: list[Any]) -> tuple[Any, str]:
+    """A CasADi Function JIT-compiled with :data:`JIT_OPTIONS`, or CasADi's virtual machine if that fails.
+
+    Returns
+    -------
+    tuple
+        ``(function, how)`` with ``how`` saying which of the two it is (for the notes).
+    """
+    import casadi as ca
+
+    try:
+        return ca.Function(name, inputs, outputs, JIT_OPTIONS), "JIT-compiled (gcc -O3)"
+    except RuntimeError as exc:
+        log(f"  [note] {name}: JIT failed ({str(exc)[:80]}); using CasADi's virtual machine")
+        return ca.Function(name, inputs, outputs), "CasADi VM (JIT failed)"
+
+
+# ----------------------------------------------------------------------------- reference
+REFERENCE_RTOL, REFERENCE_ATOL = 1e-13, 1e-15
+
+
+def ks_tag(Ks: float) -> str:
+    """``3e4`` style tag of a stiffness level for file names."""
+    m, e = f"{Ks:.0e}".split("e")
+    return f"{m}e{int(e)}"
+
+
+def reference_path(Ks: float, dt: float = DT_OUT, until: float = T_END) -> Path:
+    """Where the reference for ``(Ks, dt, until)`` is cached.
+
+    The work-precision grid (``dt`` = :data:`DT_OUT`, ``until`` = :data:`T_END`) is committed
+    under ``benchmarks/data/`` (``rotor_reference_ks<Ks>.csv``); other grids are cached
+    under the git-ignored ``benchmarks/out/`` (``..._dt<dt>_T<until>.csv``).
+    """
+    if math.isclose(dt, DT_OUT) and math.isclose(until, T_END):
+        return DATA / f"rotor_reference_ks{ks_tag(Ks)}.csv"
+    return OUT / f"rotor_reference_ks{ks_tag(Ks)}_dt{dt:g}_T{until:g}.csv"
+
+
+def integrate_phi(Ks: float, t_eval: np.ndarray, rtol: float, atol: float, method: str = "DOP853") -> tuple[np.ndarray, int]:
+    """phi1..phi4 of the monolithic rotor on ``t_eval`` with SciPy ``solve_ivp``.
+
+    The rhs (and, for the implicit methods, the exact Jacobian) are CasADi Functions of
+    the model's symbolic rhs, JIT-compiled (:func:`jit_function`).
+
+    Parameters
+    ----------
+    Ks
+        Mast stiffness.
+    t_eval
+        Output grid, starting at t0.
+    rtol, atol
+        solve_ivp tolerances.
+    method
+        A solve_ivp method; ``Radau``, ``BDF`` and ``LSODA`` get the exact Jacobian.
+
+    Returns
+    -------
+    tuple
+        ``(phi, nfev)`` with ``phi`` of shape ``len(t_eval) x 4``.
+    """
+    import casadi as ca
+    from scipy.integrate import solve_ivp
+
+    from symdae.model.loader import load
+
+    s = load(ROTOR_MONO, Ks=Ks)
+    if s.n_y != 0:
+        raise ValueError(f"{ROTOR_MONO} must have no outputs (an ODE)")
+    fx = s.numeric(s.f_sym)
+    f, _ = jit_function("ref_f", [s.t_sym, s.x_sym], [fx])
+    kw: dict[str, Any] = {}
+    if method in ("Radau", "BDF", "LSODA"):
+        J, _ = jit_function("ref_J", [s.t_sym, s.x_sym], [ca.densify(ca.jacobian(fx, s.x_sym))])
+        kw["jac"] = lambda t, x: np.asarray(J(t, x))
+    sol = solve_ivp(lambda t, x: np.asarray(f(t, x)).ravel(), (t_eval[0], t_eval[-1]), s.x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, **kw)
+    if not sol.success:
+        raise RuntimeError(f"{method} failed for Ks = {Ks:g}: {sol.message}")
+    return sol.y[phi_columns(s)].T, int(sol.nfev)
+
+
+def make_reference(Ks: float, dt: float = DT_OUT, until: float = T_END, check_radau: bool = False) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Compute the rotor reference for one ``Ks`` (independent of symdae's integrators).
+
+    The monolithic form models/rotor_monolithic.toml (an ODE) is integrated with SciPy's
+    ``solve_ivp`` DOP853 at rtol = 1e-13, atol = 1e-15 on the grid ``0, dt, ..., until``.
+    Cross-checks go into the info dict, as :func:`rel_rms` differences of phi1..phi4
+    stacked: the same solver at rtol 1e-11 (self-convergence), CasADi/SUNDIALS CVODES (BDF,
+    reltol 1e-12, abstol 1e-14) and, with ``check_radau``, SciPy Radau at the reference's
+    tolerances (slow: minutes).
+
+    Returns
+    -------
+    tuple
+        ``(t, phi, info)``.
+    """
+    t = np.arange(int(round(until / dt)) + 1) * dt
+    t0 = time.perf_counter()
+    phi, nfev = integrate_phi(Ks, t, REFERENCE_RTOL, REFERENCE_ATOL)
+    info: dict[str, Any] = {"Ks": Ks, "dt": dt, "until": until, "solver": "scipy solve_ivp DOP853 (monolithic form)", "rtol": REFERENCE_RTOL,
+                            "atol": REFERENCE_ATOL, "nfev": nfev, "wall_s": time.perf_counter() - t0}
+    info["dop853_1e-11_rms_difference"] = rel_rms(integrate_phi(Ks, t, 1e-11, 1e-13)[0], phi)
+    try:
+        info["cvodes_1e-12_rms_difference"] = rel_rms(_cvodes_check(Ks, t), phi)
+    except RuntimeError as exc:  # the check is informative only
+        info["cvodes_check_error"] = str(exc)
+    if check_radau:
+        info["radau_1e-13_rms_difference"] = rel_rms(integrate_phi(Ks, t, REFERENCE_RTOL, REFERENCE_ATOL, method="Radau")[0], phi)
+    return t, phi, info
+
+
+def _cvodes_check(Ks: float, t: np.ndarray) -> np.ndarray:
+    """phi1..phi4 of the monolithic rotor on ``t`` with CasADi CVODES at reltol 1e-12 (a cross-check)."""
+    import casadi as ca
+
+    from symdae.model.loader import load
+
+    s = load(ROTOR_MONO, Ks=Ks)
+    dae = {"x": s.x_sym, "t": s.t_sym, "ode": s.numeric(s.f_sym)}
+    F = ca.integrator("ref_check", "cvodes", dae, float(t[0]), t, {"reltol": 1e-12, "abstol": 1e-14, "max_num_steps": 10**7})
+    return np.array(F(x0=s.x0)["xf"])[phi_columns(s), :].T
+
+
+def reference(Ks: float, dt: float = DT_OUT, until: float = T_END, recompute: bool = False, check_radau: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The rotor reference ``(t, phi)`` (phi: ``len(t) x 4``) for one ``Ks``, cached.
+
+    The one way every benchmark (and benchmarks/make_rotor_reference.py) gets a reference:
+    read from :func:`reference_path`; if missing (or ``recompute``), computed by
+    :func:`make_reference`, written there, and its info recorded in the folder's
+    ``reference_info.json`` under the file's stem.
+
+    Parameters
+    ----------
+    Ks
+        Mast stiffness.
+    dt, until
+        Output grid ``0, dt, ..., until``.
+    recompute
+        Compute and overwrite even if cached.
+    check_radau
+        Passed to :func:`make_reference` when computing.
+    """
+    path = reference_path(Ks, dt, until)
+    if recompute or not path.exists():
+        t, phi, info = make_reference(Ks, dt, until, check_radau)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(path, np.column_stack([t, phi]), delimiter=",", header="t," + ",".join(PHI), comments="", fmt=["%.10g"] + ["%.16e"] * phi.shape[1])
+        info_path = path.parent / "reference_info.json"
+        infos = json.loads(info_path.read_text()) if info_path.exists() else {}
+        infos[path.stem] = info
+        write_json(info_path, infos)
+        log(f"[reference] wrote {path}: {info}")
+    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    return data[:, 0], data[:, 1:]
+
+
+def on_grid(t_ref: np.ndarray, t: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Indices ``i`` into ``t`` with ``t[i]`` equal (to ``tol``) to each point of ``t_ref``; raises if any is missing."""
+    idx = np.searchsorted(t, t_ref - tol)
+    idx = np.clip(idx, 0, len(t) - 1)
+    if np.any(np.abs(t[idx] - t_ref) > tol):
+        raise ValueError("solution grid does not contain the reference grid")
+    return idx
+
+
+def errors_on_reference(t_ref: np.ndarray, phi_ref: np.ndarray, t: np.ndarray, phi: np.ndarray) -> RmsErrors:
+    """:func:`rms_errors` of a run ``(t, phi)`` against a reference on the common grid points.
+
+    The reference grid if the run's grid contains it (steps at most the grid spacing);
+    for coarser steps, the run's own points (each of which is on the reference grid).
+    """
+    if len(t) >= len(t_ref):
+        return rms_errors(phi[on_grid(t_ref, t)], phi_ref)
+    return rms_errors(phi, phi_ref[on_grid(t, t_ref)])
 
 
 # ----------------------------------------------------------------------------- output
@@ -280,6 +461,14 @@ def write_json(path: Path, obj: Any) -> Path:
     return path
 
 
+def load_average() -> tuple[float, float, float] | None:
+    """``os.getloadavg()`` (1, 5 and 15 minute load averages), or None where unavailable."""
+    try:
+        return os.getloadavg()
+    except OSError:
+        return None
+
+
 def machine() -> dict[str, Any]:
     """The machine and versions: nproc, CPU model, load average, Python and package versions."""
     info: dict[str, Any] = {"nproc": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
@@ -288,10 +477,7 @@ def machine() -> dict[str, Any]:
         info["cpu"] = next((ln.split(":", 1)[1].strip() for ln in lscpu.splitlines() if ln.startswith("Model name")), "?")
     except (OSError, subprocess.SubprocessError):
         info["cpu"] = platform.processor() or "?"
-    try:
-        info["load_average"] = os.getloadavg()
-    except OSError:
-        pass
+    info["load_average"] = load_average()
     for mod in ("numpy", "scipy", "casadi", "symdae"):
         try:
             info[mod] = __import__(mod).__version__

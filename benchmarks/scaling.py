@@ -17,7 +17,9 @@ The growth exponents ``p`` of ``time ~ n^p`` are fitted (least squares in log-lo
 the sizes measured.
 
 Reference: IDAS at reltol 1e-12, abstol 1e-14 (all states, output grid every 0.1 = the step points).
-Errors: relative RMS (Definition A.3.5) over all states on that grid.
+Errors: relative RMS (Definition A.3.5, common.rms_errors) on that grid, in the thesis's convention:
+the mean of the per-state errors (``rel_rms``, the one matched); all states stacked beside it
+(``rel_rms_stacked``, JSON).
 
 Usage: python benchmarks/scaling.py [--quick]  -> table on stdout,
 benchmarks/out/scaling.json and scaling.md.
@@ -57,7 +59,6 @@ T_SIM = 10.0
 H = 0.1
 DT = 0.1
 TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
-JIT: dict[str, Any] = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}}
 
 
 def heat_system(n: int) -> Any:
@@ -72,7 +73,7 @@ def split_name() -> str:
 
 def idas(system: Any, tgrid: np.ndarray, tol: float, jit: bool = True) -> tuple[Any, dict[str, Any]]:
     dae = {"x": system.x_sym, "z": system.y_sym, "t": system.t_sym, "ode": system.numeric(system.f_sym), "alg": system.numeric(system.g_sym) - system.y_sym}
-    opts = {"reltol": tol, "abstol": 1e-2 * tol, "max_num_steps": 10**7, **(JIT if jit else {})}
+    opts = {"reltol": tol, "abstol": 1e-2 * tol, "max_num_steps": 10**7, **(common.JIT_OPTIONS if jit else {})}
     return ca.integrator("sc_idas", "idas", dae, 0.0, tgrid, opts), {"x0": system.x0, "z0": newton_outputs(system, 0.0, system.x0)}
 
 
@@ -120,7 +121,7 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     r["total_s"] = common.median(totals)
     r["per_step_s"] = r["wall_s"] / sol.stats.steps
     r["symdae_per_unit_time_s"] = r["wall_s"] / T_SIM
-    r["rms"] = common.rms_error(sol.x, X_ref)
+    r.update(common.rms_errors(sol.x, X_ref).as_dict())
     # IDAS at matched accuracy
     r["idas"] = None
     ladder = []
@@ -129,11 +130,11 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
         F, args = idas(s, tg, tol)
         setup = time.perf_counter() - t0
         tm, _, res = common.median_time(lambda F=F, args=args: F(**args), repeats, budget=5.0)
-        err = common.rms_error(np.array(res["xf"]).T, X_ref)
+        err = common.rms_errors(np.array(res["xf"]).T, X_ref)
         stt = F.stats()
-        e = {"rtol": tol, "time_s": tm, "setup_s": setup, "rms": err, "steps": int(stt.get("nsteps", 0))}
+        e = {"rtol": tol, "time_s": tm, "setup_s": setup, "rel_rms": err.thesis, "rel_rms_stacked": err.stacked, "steps": int(stt.get("nsteps", 0))}
         ladder.append(e)
-        if err <= r["rms"]:
+        if err.thesis <= r["rel_rms"]:
             r["idas"] = {**e, "per_unit_time_s": tm / T_SIM}
             break
     r["idas_ladder"] = ladder
@@ -164,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     tmp = Path(tempfile.mkdtemp(prefix="symdae-scaling-"))
     os.environ["SYMDAE_GENERATED"] = str(tmp)  # fresh build root: compile times are real compiles
+    load_start = common.load_average()
     t_start = time.perf_counter()
     rows = []
     try:
@@ -171,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
             r = run_size(n, repeats, tols)
             rows.append(r)
             log(f"n={n}: setup sym {r['symbolic_s']:.3f} split {r['split_s']:.3f} phi {r['phi_s']:.3f} codegen {r['codegen_s']:.3f} compile {r['compile_s']:.3f} s; "
-                f"per step {r['per_step_s'] * 1e6:.1f} us, rms {r['rms']:.2e}; idas {r['idas'] and fmt(r['idas']['per_unit_time_s'])} s per unit time")
+                f"per step {r['per_step_s'] * 1e6:.1f} us, rel RMS (mean of states) {r['rel_rms']:.2e}; idas {r['idas'] and fmt(r['idas']['per_unit_time_s'])} s per unit time")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     ns = [r["n"] for r in rows]
@@ -179,9 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     expo = {k: fit_exponent(ns, [r[k] for r in rows]) for k in keys}
     expo["idas_per_unit_time_s"] = fit_exponent(ns, [r["idas"]["per_unit_time_s"] if r["idas"] else math.nan for r in rows])
     table = markdown_table(
-        ["n", "symbolic [s]", "split [s]", "phi-fns [s]", "codegen [s]", "compile [s]", "per step [us]", "symdae RMS", "symdae [s / unit t]", "IDAS rtol", "IDAS RMS", "IDAS [s / unit t]", "IDAS / symdae"],
-        [[r["n"], r["symbolic_s"], r["split_s"], r["phi_s"], r["codegen_s"], r["compile_s"], r["per_step_s"] * 1e6, r["rms"], r["symdae_per_unit_time_s"],
-          fmt(r["idas"]["rtol"]) if r["idas"] else "not matched", r["idas"] and r["idas"]["rms"], r["idas"] and r["idas"]["per_unit_time_s"],
+        ["n", "symbolic [s]", "split [s]", "phi-fns [s]", "codegen [s]", "compile [s]", "per step [us]", "symdae rel RMS (mean of states)", "symdae [s / unit t]", "IDAS rtol", "IDAS rel RMS (mean of states)", "IDAS [s / unit t]", "IDAS / symdae"],
+        [[r["n"], r["symbolic_s"], r["split_s"], r["phi_s"], r["codegen_s"], r["compile_s"], r["per_step_s"] * 1e6, r["rel_rms"], r["symdae_per_unit_time_s"],
+          fmt(r["idas"]["rtol"]) if r["idas"] else "not matched", r["idas"] and r["idas"]["rel_rms"], r["idas"] and r["idas"]["per_unit_time_s"],
           (r["idas"]["per_unit_time_s"] / r["symdae_per_unit_time_s"]) if r["idas"] else None] for r in rows],
     )
     etable = markdown_table(["quantity", "growth exponent p (time ~ n^p)"], [[k, fmt(v)] for k, v in expo.items()])
@@ -190,12 +192,12 @@ def main(argv: list[str] | None = None) -> int:
         f"Machine: {common.machine_line()}\n\nCommand: `python benchmarks/scaling.py{' --quick' if args.quick else ''}`\n\n"
         + table + "\n\n" + etable + "\n\n"
         "symdae time = stats.wall_s (integration only); IDAS time = the integrator call (JIT construction excluded), "
-        "at the loosest tolerance of the ladder whose RMS error is at most symdae's. Reference: IDAS reltol 1e-12.\n"
+        "at the loosest tolerance of the ladder whose rel RMS (mean of states) is at most symdae's. Reference: IDAS reltol 1e-12.\n"
     )
     print("\n" + md)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "scaling.md").write_text(md)
-    common.write_json(args.out / "scaling.json", {"machine": common.machine(), "quick": args.quick, "h": H, "T": T_SIM, "rows": rows, "exponents": expo, "wall_s": time.perf_counter() - t_start})
+    common.write_json(args.out / "scaling.json", {"machine": common.machine(), "load_average_start": load_start, "load_average_end": common.load_average(), "quick": args.quick, "h": H, "T": T_SIM, "rows": rows, "exponents": expo, "wall_s": time.perf_counter() - t_start})
     log(f"wrote {args.out / 'scaling.json'} ({time.perf_counter() - t_start:.1f} s)")
     return 0
 

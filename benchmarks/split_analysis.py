@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/split_analysis.py [--quick] [--out benchmarks/out/split_analysis.json]
+    .venv/bin/python benchmarks/split_analysis.py [--quick] [--out benchmarks/out]   # writes <out>/split_analysis.json
 
 Table 1 - prediction vs observed divergence boundary, models/rotor.toml (coupled DAE form),
     Ks = 3e4, 3e5, 3e6 (omega_s = 3.91, 12.35, 39.06), herk4 and heerk4 with the declared
@@ -16,39 +16,38 @@ Table 2 - Table 3.4.10 reproduced: models/rotor_monolithic.toml, ``column`` spli
     Ks = 3e4 .. 3e8; predicted (h <= h_max of the column split) and observed (T = 10 run
     without SolverError), next to the thesis's table.  Nothing is tuned.
 Table 3 - ``--split auto`` on models/rotor.toml at h = 1e-2, Ks = 3e4 .. 3e8: chosen split,
-    RMS error of phi_1..phi_4 on the grid t = 0, 0.01, .., 10 against a reference
-    (SciPy solve_ivp DOP853, rtol 1e-12, atol 1e-14, on the monolithic form; states mapped
-    by name), and the largest HERK4 step ``h = 1e-2 / m`` (integer ``m ~ 2^(k/4)``) reaching the same error,
-    with the ratio of step counts.
+    relative RMS error (Definition A.3.5, common.rms_errors) of phi_1..phi_4 on the grid
+    t = 0, 0.01, .., 10 against the cached reference (common.reference: SciPy DOP853,
+    rtol 1e-13, on the monolithic form), in the thesis's convention (mean of the per-blade
+    errors) and stacked, and the largest HERK4 step ``h = 1e-2 / m`` (integer
+    ``m ~ 2^(k/4)``) reaching the same thesis-convention error, with the ratio of step counts.
 
 ``--quick`` (smoke run, < 60 s): Ks in {3e4, 3e6} for table 1 (upward scan only), two Ks
-and h in {1e-1, 1e-2} for table 2, Ks = 3e4 for table 3 with a looser reference (rtol 1e-10).
+and h in {1e-1, 1e-2} for table 2, Ks = 3e4 for table 3.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from symdae.analysis.report import analyze, predict_h_max, sample_jacobians
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common
+
+from symdae.analysis.report import predict_h_max, sample_jacobians
 from symdae.analysis.split import make_split
 from symdae.errors import SolverError
 from symdae.methods import get_method
 from symdae.model.loader import load
 from symdae.simulate import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
-DAE = ROOT / "models" / "rotor.toml"
-MONO = ROOT / "models" / "rotor_monolithic.toml"
-PHI = ("phi1", "phi2", "phi3", "phi4")
-T_END = 10.0
-DT_OUT = 0.01
+DAE, MONO = common.ROTOR_DAE, common.ROTOR_MONO
+T_END, DT_OUT = common.T_END, common.DT_OUT
 THESIS_3410 = {  # h -> omega_s -> converges (Table 3.4.10)
     1e-1: (True, True, True, True, False),
     1e-2: (True, True, True, True, True),
@@ -60,11 +59,6 @@ THESIS_346 = {  # (method, Ks) -> steps that run (Table 3.4.6)
     ("herk4", 3e5): {1e-3, 1e-4}, ("heerk4", 3e5): {1e-2, 1e-3, 1e-4},
     ("herk4", 3e6): {1e-3, 1e-4}, ("heerk4", 3e6): {1e-3, 1e-4},
 }
-
-
-def omega_s(system) -> float:
-    p = system.parameters
-    return math.sqrt(p["Ks"] / (4 * (p["a"] + p["b"]) ** 2 * p["mb"] + 4 * p["Izb"]))
 
 
 def runs(system, method: str, h: float, split="declared", until: float = T_END, **kw) -> bool:
@@ -107,7 +101,7 @@ def table1(ks_values, full_scan: bool) -> list[dict]:
             steps = (1e-1, 1e-2, 1e-3) + ((1e-4,) if full_scan else ())
             pattern = {f"{h:g}": {"predicted": h <= h_pred, "observed": (runs(system, mname, h) if h >= 1e-3 or full_scan else None),
                                   "thesis": h in THESIS_346[(mname, Ks)]} for h in steps}
-            rows.append({"Ks": Ks, "omega_s": omega_s(system), "method": mname, "split": "declared" if method.exponential else "none",
+            rows.append({"Ks": Ks, "omega_s": common.omega_s(Ks), "method": mname, "split": "declared" if method.exponential else "none",
                          "h_pred": h_pred, "h_obs": h_obs, "ratio": h_obs / h_pred if h_pred else math.nan,
                          "later_failures_above_boundary": [h for h, ok in seen if not ok][:3], "pattern": pattern})
     return rows
@@ -123,58 +117,41 @@ def table2(ks_values, steps) -> list[dict]:
         for h in steps:
             ok = runs(system, "heerk4", h, split=split)
             j = (3e4, 3e5, 3e6, 3e7, 3e8).index(Ks)
-            rows.append({"Ks": Ks, "omega_s": omega_s(system), "h": h, "h_pred_column": h_pred, "predicted": h <= h_pred,
+            rows.append({"Ks": Ks, "omega_s": common.omega_s(Ks), "h": h, "h_pred_column": h_pred, "predicted": h <= h_pred,
                          "observed": ok, "thesis": THESIS_3410[h][j]})
     return rows
 
 
-def reference(Ks: float, rtol: float) -> tuple[np.ndarray, np.ndarray]:
-    """phi1..phi4 of the monolithic form on t = 0, 0.01, .., 10 (solve_ivp DOP853)."""
-    system = load(MONO, Ks=Ks)
-    no_y = np.zeros(0)
-    n = round(T_END / DT_OUT)
-    t_eval = np.arange(n + 1) * DT_OUT
-    sol = solve_ivp(lambda t, x: system.rhs(t, x, no_y), (0.0, T_END), system.x0, method="DOP853",
-                    rtol=rtol, atol=rtol * 1e-2, t_eval=t_eval)
-    if not sol.success:
-        raise RuntimeError(sol.message)
-    cols = [system.x_index[f"rotor.{p}"] for p in PHI]
-    return t_eval, sol.y[cols].T
-
-
-def rms_error(system, method: str, h: float, ref: np.ndarray, split=None, **kw) -> float:
+def run_errors(system, method: str, h: float, t_ref: np.ndarray, phi_ref: np.ndarray, split=None) -> common.RmsErrors | None:
+    """The relative RMS errors of phi1..phi4 of one run to T = 10 against the reference; None if it diverges."""
     every = max(1, round(DT_OUT / h))
     try:
-        sol = simulate(system, method, step=h, until=T_END, split=split, every=every, **kw)
+        sol = simulate(system, method, step=h, until=T_END, split=split, every=every)
     except SolverError:
-        return math.inf
-    phi = np.column_stack([sol[f"blades.{p}"] for p in PHI])
-    if phi.shape != ref.shape:
-        raise RuntimeError(f"grid mismatch {phi.shape} vs {ref.shape}")
-    return float(np.sqrt(np.mean((phi - ref) ** 2)))
+        return None
+    return common.errors_on_reference(t_ref, phi_ref, sol.t, sol.x[:, common.phi_columns(system)])
 
 
-def table3(ks_values, rtol: float) -> list[dict]:
+def table3(ks_values) -> list[dict]:
     rows = []
     for Ks in ks_values:
-        t0 = time.perf_counter()
-        _, ref = reference(Ks, rtol)
-        t_ref = time.perf_counter() - t0
+        t_ref, phi_ref = common.reference(Ks)
         system = load(DAE, Ks=Ks)
         split = make_split(system, "auto", method="heerk4", stiff_param="Ks")
-        err = rms_error(system, "heerk4", 1e-2, ref, split=split)
-        # HERK4: largest h = 1e-2 / m (m integer, ~2^(k/4), so the 0.01 output grid is hit) with error <= err
+        err = run_errors(system, "heerk4", 1e-2, t_ref, phi_ref, split=split)
+        target = err.thesis if err else math.inf
+        # HERK4: largest h = 1e-2 / m (m integer, ~2^(k/4), so the 0.01 output grid is hit) with error <= heerk4's
         h_herk, e_herk = None, None
         for m in sorted({round(2 ** (k / 4)) for k in range(0, 57)}):
             h = 1e-2 / m
-            e = rms_error(system, "herk4", h, ref)
-            if e <= err:
+            e = run_errors(system, "herk4", h, t_ref, phi_ref)
+            if e and e.thesis <= target:
                 h_herk, e_herk = h, e
                 break
-        rows.append({"Ks": Ks, "omega_s": omega_s(system), "split": split.name, "reason": split.reason,
-                     "h": 1e-2, "stable": math.isfinite(err), "rms_error": err,
-                     "herk4_h_same_error": h_herk, "herk4_error": e_herk,
-                     "step_ratio": (1e-2 / h_herk) if h_herk else None, "reference_s": t_ref})
+        rows.append({"Ks": Ks, "omega_s": common.omega_s(Ks), "split": split.name, "reason": split.reason,
+                     "h": 1e-2, "stable": err is not None, **(err.as_dict() if err else {"rel_rms": math.inf}),
+                     "herk4_h_same_error": h_herk, "herk4_errors": e_herk and e_herk.as_dict(),
+                     "step_ratio": (1e-2 / h_herk) if h_herk else None})
     return rows
 
 
@@ -202,35 +179,38 @@ def print_tables(t1, t2, t3) -> None:
         print(f"  {h:>7.0e} " + " ".join(cells))
     print("  predicted h_max of the column split: " + ", ".join(
         f"Ks={k:.0e}: {next(r['h_pred_column'] for r in t2 if r['Ks'] == k):.3e}" for k in ks))
-    print("\nTable 3: heerk4 with --split auto at h = 1e-2 (rotor.toml) vs HERK4, RMS error of phi1..phi4 (t = 0..10 step 0.01)")
-    print(f"  {'Ks':>7} {'w_s':>7} {'auto split':<16} {'stable':>6} {'RMS err':>10} {'herk4 h':>10} {'herk4 err':>10} {'steps ratio':>11}")
+    print("\nTable 3: heerk4 with --split auto at h = 1e-2 (rotor.toml) vs HERK4; relative RMS errors (Def. A.3.5) of phi1..phi4 "
+          "on t = 0..10 step 0.01")
+    rows = []
     for r in t3:
-        hh = f"{r['herk4_h_same_error']:.3e}" if r["herk4_h_same_error"] else "none"
-        he = f"{r['herk4_error']:.3e}" if r["herk4_error"] is not None else "-"
-        ratio = f"{r['step_ratio']:.0f}" if r["step_ratio"] else "-"
-        print(f"  {r['Ks']:>7.0e} {r['omega_s']:>7.2f} {r['split']:<16} {str(r['stable']):>6} {r['rms_error']:>10.3e} {hh:>10} {he:>10} {ratio:>11}")
+        he = r["herk4_errors"]
+        rows.append([f"{r['Ks']:.0e}", f"{r['omega_s']:.2f}", r["split"], str(r["stable"]), r["rel_rms"], r.get("rel_rms_stacked"),
+                     common.fmt(r["herk4_h_same_error"]) if r["herk4_h_same_error"] else "none", he and he["rel_rms"], he and he["rel_rms_stacked"],
+                     common.fmt(r["step_ratio"]) if r["step_ratio"] else "-"])
+    print(common.markdown_table(["Ks", "w_s", "auto split", "stable", "heerk4 rel RMS (thesis, mean of blades)", "heerk4 rel RMS (stacked)",
+                                 "herk4 h, same error", "herk4 rel RMS (thesis, mean of blades)", "herk4 rel RMS (stacked)", "steps ratio"], rows))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="smoke run (< 60 s)")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "split_analysis.json"))
+    ap.add_argument("--out", type=Path, default=common.OUT, help="output folder (split_analysis.json)")
     args = ap.parse_args()
+    load_start = common.load_average()
     t0 = time.perf_counter()
     if args.quick:
         t1 = table1((3e4, 3e6), full_scan=False)
         t2 = table2((3e4, 3e8), (1e-1, 1e-2))
-        t3 = table3((3e4,), rtol=1e-10)
+        t3 = table3((3e4,))
     else:
         t1 = table1((3e4, 3e5, 3e6), full_scan=True)
         t2 = table2((3e4, 3e5, 3e6, 3e7, 3e8), (1e-1, 1e-2, 1e-3, 1e-4))
-        t3 = table3((3e4, 3e5, 3e6, 3e7, 3e8), rtol=1e-12)
+        t3 = table3(common.KS_LEVELS)
     print_tables(t1, t2, t3)
     wall = time.perf_counter() - t0
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"quick": args.quick, "wall_s": wall, "table1_prediction_vs_observed": t1,
-                               "table2_table_3_4_10": t2, "table3_auto_split": t3}, indent=2, default=float))
+    out = common.write_json(args.out / "split_analysis.json", {
+        "machine": common.machine(), "load_average_start": load_start, "load_average_end": common.load_average(), "quick": args.quick,
+        "wall_s": wall, "table1_prediction_vs_observed": t1, "table2_table_3_4_10": t2, "table3_auto_split": t3})
     print(f"\nwrote {out} ({wall:.1f} s)")
 
 

@@ -17,9 +17,9 @@ equation x' = sigma x + lambda x, x(0) = 1, with sigma the stiff part treated ex
 Errors: relative RMS error (Definition A.3.5) over all step points k = 0..N against the
 exact solution exp((sigma + lambda) t), of the REAL PART of x: this is the convention that
 reproduces the thesis's numbers (Table 3.1.2 to all 6 digits, Section 3.2's 1.5e-1 and
-3.6e-1); the error of the complex x is kept in the JSON as rms_complex.  For the rotor
+3.6e-1); the error of the complex x is kept in the JSON as rel_rms_complex.  For the rotor
 (Section 3.4) the thesis's error is the mean of the per-variable errors of phi1..phi4
-(common.phi_rms; reproduces Table 3.4.3); the stacked error is kept as rms_stacked.
+(common.rms_errors; reproduces Table 3.4.3); the stacked error is kept as rel_rms_stacked.
 
 Usage: python benchmarks/thesis.py [--quick]
 """
@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import casadi as ca
 import common
 import matplotlib
-from common import PHI, fmt, log, markdown_table
+from common import fmt, log, markdown_table
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -60,7 +60,7 @@ EXP_METHODS = ("heerk1", "heerk2", "heerk3", "heerk4")
 def _finish_convergence_plot(fig, ax, title: str, path: Path) -> None:  # noqa: ANN001
     """Labels, legend and the PNG of an error-against-step-width plot."""
     ax.set_xlabel("step width")
-    ax.set_ylabel("RMS error")
+    ax.set_ylabel("rel RMS (Def. A.3.5)")
     ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -95,7 +95,7 @@ def scalar_run(method: str, sigma: complex, lam: complex, h: float, T: float, ba
     try:
         sol = simulate(s, method, h, T, backend=backend)
         x = sol.x[:, 0] + 1j * sol.x[:, 1]
-        return {"rms": common.rms_error(x.real, exact.real), "rms_complex": common.rms_error(x, exact), "diverged": False, "wall_s": sol.stats.wall_s, "via": "symdae"}
+        return {"rel_rms": common.rel_rms(x.real, exact.real), "rel_rms_complex": common.rel_rms(x, exact), "diverged": False, "wall_s": sol.stats.wall_s, "via": "symdae"}
     except SymdaeError:
         R = complex(stability_function(get_method(method), h * sigma, h * lam))
         with np.errstate(over="ignore", invalid="ignore"):
@@ -103,11 +103,11 @@ def scalar_run(method: str, sigma: complex, lam: complex, h: float, T: float, ba
             logR = math.log(abs(R))
             if logR * n < 700:
                 x = R**k
-                return {"rms": common.rms_error(x.real, exact.real), "rms_complex": common.rms_error(x, exact), "diverged": True, "via": "recursion R^k (symdae stopped the diverging run)"}
+                return {"rel_rms": common.rel_rms(x.real, exact.real), "rel_rms_complex": common.rel_rms(x, exact), "diverged": True, "via": "recursion R^k (symdae stopped the diverging run)"}
             # dominated by the last terms: sum_k |R|^{2k} ~ |R|^{2n} / (1 - |R|^-2)
             log_num = 2 * n * logR - math.log1p(-abs(R) ** -2)
             den = float(np.sum(np.abs(exact) ** 2))
-            return {"rms_log10": (log_num - math.log(den)) / 2 / math.log(10), "rms": math.inf, "diverged": True, "via": "recursion R^k, log-space (symdae stopped the diverging run)"}
+            return {"rel_rms_log10": (log_num - math.log(den)) / 2 / math.log(10), "rel_rms": math.inf, "diverged": True, "via": "recursion R^k, log-space (symdae stopped the diverging run)"}
 
 
 def table_312(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
@@ -121,8 +121,8 @@ def table_312(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
         h = 1.0 / inv_h
         phi = abs(stability_function(m, h * sig, h * lam))
         r = scalar_run("heerk1", sig, lam, h, T, system=s)
-        err = r["rms"] if math.isfinite(r["rms"]) else 10 ** r.get("rms_log10", math.nan)
-        err_s = fmt(err, 6) if math.isfinite(err) else f"1e{r['rms_log10']:.2f}"
+        err = r["rel_rms"] if math.isfinite(r["rel_rms"]) else 10 ** r.get("rel_rms_log10", math.nan)
+        err_s = fmt(err, 6) if math.isfinite(err) else f"1e{r['rel_rms_log10']:.2f}"
         rows.append([inv_h, f"{phi:.5f}", f"{phi_t:.5f}", err_s, err_t, "yes" if r["diverged"] else "no"])
         data[inv_h] = {"phi": phi, "phi_thesis": phi_t, **r, "error_thesis": float(err_t)}
     # h0 where phi = 1 between 1/h = 88 and 89 (bisection)
@@ -150,7 +150,7 @@ def table_312(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
     plt.close(fig)
     md = (
         f"### Table 3.1.2 - exponential Euler, sigma = -60i, lambda = -10-20i, T = {T:g}\n\n"
-        + markdown_table(["1/h", "phi (symdae)", "phi (thesis)", f"RMS error (Re x) T={T:g} (symdae)", "error T=1000 (thesis)", "diverged"], rows)
+        + markdown_table(["1/h", "phi (symdae)", "phi (thesis)", f"rel RMS (Re x) T={T:g} (symdae)", "error T=1000 (thesis)", "diverged"], rows)
         + f"\n\nStability boundary h0 = {data['h0']:.5f} = 1/{1 / data['h0']:.2f} (thesis: h0 = 0.01131 = 1/88.42). Figure: fig_3_1_1.png.\n"
         + "Errors of diverging runs come from the exact recursion x_k = R^k (symdae stops a run whose state exceeds its blow-up limit).\n"
     )
@@ -164,7 +164,7 @@ def fig_323(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
     s = scalar_system(sig, lam)
     for m in res:
         for h in hs:
-            res[m].append(scalar_run(m, sig, lam, h, 1.0, system=s)["rms"])
+            res[m].append(scalar_run(m, sig, lam, h, 1.0, system=s)["rel_rms"])
     order = {m: float(np.polyfit(np.log(hs[2:]), np.log(v[2:]), 1)[0]) for m, v in res.items()}
     fig, ax = plt.subplots(figsize=(6, 4.5))
     ax.loglog(hs, res["heerk1"], "o-", color="tab:blue", label="exponential Euler")
@@ -176,7 +176,7 @@ def fig_323(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
     rows = [[fmt(h), res["heerk1"][i], res["herk1"][i]] for i, h in enumerate(hs)]
     md = (
         "### Figure 3.2.3 - exponential vs explicit Euler, sigma = lambda = -5-5i, T = 1 (error of Re x)\n\n"
-        + markdown_table(["h", "RMS exp. Euler", "RMS explicit Euler"], rows)
+        + markdown_table(["h", "rel RMS (Re x) exp. Euler", "rel RMS (Re x) explicit Euler"], rows)
         + f"\n\nAt h = 0.05: exponential Euler {res['heerk1'][i05]:.2g} (thesis 1.5e-1), explicit Euler {res['herk1'][i05]:.2g} (thesis 3.6e-1). "
         + f"Fitted orders (h <= 1e-2): {order['heerk1']:.2f} and {order['herk1']:.2f} (thesis: both 1). Figure: fig_3_2_3.png.\n"
     )
@@ -199,12 +199,12 @@ def tables_33(quick: bool) -> tuple[str, dict[str, Any]]:
         zs, zl = complex(zs), complex(zl)
         ph = [abs(stability_function(get_method(m), zs, zl)) for m in ("heerk2", "heerk4")]
         errs = [scalar_run(m, zs, zl, 1.0, float(N), backend="python") for m in ("heerk2", "heerk4")]
-        e_txt = [fmt(e["rms"], 2) if math.isfinite(e["rms"]) else f"1e{e['rms_log10']:.1f}" for e in errs]
+        e_txt = [fmt(e["rel_rms"], 2) if math.isfinite(e["rel_rms"]) else f"1e{e['rel_rms_log10']:.1f}" for e in errs]
         rows.append([tab, figname, f"{zs:g}", f"{zl:g}", f"{ph[0]:.2f} / {ph[1]:.2f}", f"{phi_t[0]} / {phi_t[1]}", f"{e_txt[0]} / {e_txt[1]}", f"{err_t[0]} / {err_t[1]}"])
-        data.append({"table": tab, "figure": figname, "h_sigma": str(zs), "h_lambda": str(zl), "phi": ph, "phi_thesis": phi_t, "rms": [e["rms"] for e in errs], "rms_thesis": err_t})
+        data.append({"table": tab, "figure": figname, "h_sigma": str(zs), "h_lambda": str(zl), "phi": ph, "phi_thesis": phi_t, "rel_rms": [e["rel_rms"] for e in errs], "rel_rms_thesis": err_t})
     md = (
         "### Tables 3.3.1 / 3.3.2 - EERK2 (heerk2) vs EERK4 (heerk4)\n\n"
-        + markdown_table(["table", "figure", "h sigma", "h lambda", "|R| EERK2/EERK4 (symdae)", "(thesis)", f"RMS after N={N} steps (symdae)", "RMS (thesis)"], rows)
+        + markdown_table(["table", "figure", "h sigma", "h lambda", "|R| EERK2/EERK4 (symdae)", "(thesis)", f"rel RMS (Re x) after N={N} steps (symdae)", "RMS (thesis)"], rows)
         + f"\n\nThe thesis gives neither h nor T for these runs; symdae's errors (of Re x) are for h = 1, T = {N} (x' = (sigma + lambda) x, x(0) = 1). "
         "The |R| values are deterministic and agree; the thesis's errors cannot come from this test equation for any number of steps: where the method "
         "is stable and |e^(h sigma + h lambda)| = 1 (row 1), the relative RMS error of a contracting solution against a unit-modulus one is at most 2 "
@@ -263,25 +263,16 @@ def rotor(Ks: float, mono: bool = False) -> System:
     return load(common.ROTOR_MONO if mono else common.ROTOR_DAE, Ks=Ks)
 
 
-def phi_cols(s: System) -> list[int]:
-    pre = "rotor" if s.submodels[0].name == "rotor" else "blades"
-    return [s.x_index[f"{pre}.{p}"] for p in PHI]
-
-
 def rotor_run(s: System, method: str, h: float, t_ref: np.ndarray, phi_ref: np.ndarray, split: Any = None) -> dict[str, Any]:
-    """One rotor run; RMS error on the reference grid (or, for h > grid, on the common points)."""
+    """One rotor run; its relative RMS errors (common.errors_on_reference) against the reference."""
     every = max(1, round(common.DT_OUT / h)) if h <= common.DT_OUT else 1
     try:
         sol = simulate(s, method, h, common.T_END, split=split, every=every)
     except SymdaeError as exc:
         return {"ok": False, "message": str(exc).split(";")[0][:120]}
-    phi = sol.x[:, phi_cols(s)]
-    if len(sol.t) >= len(t_ref):
-        a, e = phi[common.on_grid(t_ref, sol.t)], phi_ref
-    else:
-        a, e = phi, phi_ref[common.on_grid(sol.t, t_ref)]
-    err = common.phi_rms(a, e)
-    return {"ok": math.isfinite(err), "rms": err, "rms_stacked": common.rms_error(a, e), "wall_s": sol.stats.wall_s, "setup_s": sol.stats.setup_s, "t": sol.t, "phi": phi}
+    phi = sol.x[:, common.phi_columns(s)]
+    err = common.errors_on_reference(t_ref, phi_ref, sol.t, phi)
+    return {"ok": math.isfinite(err.thesis), **err.as_dict(), "wall_s": sol.stats.wall_s, "setup_s": sol.stats.setup_s, "t": sol.t, "phi": phi}
 
 
 def fig_341(out: Path) -> tuple[str, dict[str, Any]]:
@@ -293,41 +284,24 @@ def fig_341(out: Path) -> tuple[str, dict[str, Any]]:
         for j, col in enumerate(COLORS):
             ax.plot(r["t"], r["phi"][:, j], color=col, lw=0.7, label=f"blade {j + 1}")
         ax.set_ylabel("lag angle [rad]")
-        ax.set_title(f"omega_s = {omega_s(Ks):.2f}")
+        ax.set_title(f"omega_s = {common.omega_s(Ks):.2f}")
         ax.set_ylim(-0.012, 0.012)
         last = r["t"] >= 9.0
-        data[f"{Ks:g}"] = {"rms_vs_reference": r["rms"], "max_abs_phi1_last_second": float(np.max(np.abs(r["phi"][last, 0]))), "max_abs_phi2to4_last_second": float(np.max(np.abs(r["phi"][last, 1:])))}
+        data[f"{Ks:g}"] = {"rel_rms_vs_reference": r["rel_rms"], "max_abs_phi1_last_second": float(np.max(np.abs(r["phi"][last, 0]))), "max_abs_phi2to4_last_second": float(np.max(np.abs(r["phi"][last, 1:])))}
     axs[0].legend(fontsize=7, ncol=4)
     axs[-1].set_xlabel("t [s]")
     fig.suptitle("Figure 3.4.1: blade motion, heerk4 h = 1e-3")
     fig.tight_layout()
     fig.savefig(out / "fig_3_4_1.png", dpi=100)
     plt.close(fig)
-    rows = [[f"{omega_s(float(k)):.2f}", v["max_abs_phi1_last_second"], v["max_abs_phi2to4_last_second"], v["rms_vs_reference"]] for k, v in data.items()]
+    rows = [[f"{common.omega_s(float(k)):.2f}", v["max_abs_phi1_last_second"], v["max_abs_phi2to4_last_second"], v["rel_rms_vs_reference"]] for k, v in data.items()]
     md = (
         "### Figure 3.4.1 - blade motion (heerk4, h = 1e-3), fig_3_4_1.png\n\n"
-        + markdown_table(["omega_s", "max|phi1| on [9,10]", "max|phi2..4| on [9,10]", "RMS vs reference"], rows)
+        + markdown_table(["omega_s", "max|phi1| on [9,10]", "max|phi2..4| on [9,10]", "rel RMS (thesis, mean of blades) vs reference"], rows)
         + "\n\nThesis: phi1 starts at 0.01 rad, the others at 0; the motion of blade 1 decays while the others build up, "
         "the faster the softer the mast (slower transmission for stiffer masts).\n"
     )
     return md, data
-
-
-def omega_s(Ks: float) -> float:
-    return math.sqrt(Ks / (4 * 2.7**2 * 31.9 + 4 * 259.0))
-
-
-def _fine_reference(Ks: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Reference on a finer grid (DOP853 rtol 1e-13, as for the cached one), cached under benchmarks/out/."""
-    path = common.OUT / f"reference_ks{common.ks_tag(Ks)}_dt{dt:g}.npz"
-    if path.exists():
-        d = np.load(path)
-        return d["t"], d["phi"]
-    t = np.arange(round(common.T_END / dt) + 1) * dt
-    phi, _ = common.dop853_phi(Ks, t, common.REFERENCE_RTOL, common.REFERENCE_ATOL)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(path, t=t, phi=phi)
-    return t, phi
 
 
 def table_343_fig_345(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
@@ -338,18 +312,15 @@ def table_343_fig_345(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
     res: dict[str, list[float]] = {"herk4": [], "heerk4": []}
     for m in res:
         for h in hs:
-            res[m].append(rotor_run(s, m, h, t_ref, phi_ref).get("rms", math.nan))
+            res[m].append(rotor_run(s, m, h, t_ref, phi_ref).get("rel_rms", math.nan))
     # the thesis's error runs over every step point: also measure on the 1e-3 grid
     fine: dict[str, dict[float, float]] = {"herk4": {}, "heerk4": {}}
     if not quick:
-        tf, pf = _fine_reference(Ks, 1e-3)
+        tf, pf = common.reference(Ks, dt=1e-3)
         for m in fine:
             for h in (1e-2, 1e-3, 1e-4):
-                every = max(1, round(1e-3 / h))
-                sol = simulate(s, m, h, common.T_END, every=every)
-                idx = common.on_grid(sol.t, tf) if h > 1e-3 else np.arange(len(tf))
-                a = sol.x[:, phi_cols(s)] if h > 1e-3 else sol.x[common.on_grid(tf, sol.t)][:, phi_cols(s)]
-                fine[m][h] = common.phi_rms(a, pf[idx])
+                sol = simulate(s, m, h, common.T_END, every=max(1, round(1e-3 / h)))
+                fine[m][h] = common.errors_on_reference(tf, pf, sol.t, sol.x[:, common.phi_columns(s)]).thesis
     thesis = {1e-2: (1.5e-1, 1.2e-1), 1e-3: (1.4e-4, 7.3e-6), 1e-4: (1.4e-8, 7.2e-10)}
     rows = []
     for h, (th, tee) in thesis.items():
@@ -366,7 +337,7 @@ def table_343_fig_345(out: Path, quick: bool) -> tuple[str, dict[str, Any]]:
         ax.loglog(hs, [res["herk4"][-1] * (h / hs[-1]) ** p for h in hs], color="grey", lw=0.5, ls=":", label=f"O(h^{p})")
     _finish_convergence_plot(fig, ax, "Figure 3.4.5: rotor, omega_s = 3.91", out / "fig_3_4_5.png")
     md = (
-        "### Table 3.4.3 - RMS error (mean of the per-blade errors), omega_s = 3.91 (Ks = 3e4)\n\n"
+        "### Table 3.4.3 - rel RMS (thesis, mean of blades), omega_s = 3.91 (Ks = 3e4)\n\n"
         + markdown_table(["h", "HERK4 (0.01 grid)", "HERK4 (1e-3 grid)", "HERK4 thesis", "HEERK4 (0.01 grid)", "HEERK4 (1e-3 grid)", "HEERK4 thesis"], rows)
         + f"\n\nFitted orders for h <= 2e-3 (Figure 3.4.5, fig_3_4_5.png): HERK4 {order['herk4']:.2f}, HEERK4 {order['heerk4']:.2f} (thesis: both 4).\n"
         "The '1e-3 grid' columns measure the error on the step points (every point for h >= 1e-3, every 10th for h = 1e-4), closer to the thesis's "
@@ -390,13 +361,13 @@ def table_346(quick: bool) -> tuple[str, dict[str, Any]]:
         for i, h in enumerate(hs):
             r = rotor_run(s, m, h, t_ref, phi_ref)
             data[f"{Ks:g}/{m}/{h:g}"] = {k: v for k, v in r.items() if k not in ("t", "phi")}
-            ours = f"{r['wall_s']:.3g} s (RMS {fmt(r['rms'], 2)})" if r["ok"] else "n.a."
+            ours = f"{r['wall_s']:.3g} s (rel RMS {fmt(r['rel_rms'], 2)})" if r["ok"] else "n.a."
             cells.append(f"{ours} / {th[i]}")
-        rows.append([f"{omega_s(Ks):.2f}", m.upper(), *cells])
+        rows.append([f"{common.omega_s(Ks):.2f}", m.upper(), *cells])
     md = (
         "### Table 3.4.6 - which step widths run, and run times: symdae compiled (integration only) / thesis Matlab [s]\n\n"
         + markdown_table(["omega_s", "method", *[f"h = {h:g}" for h in hs]], rows)
-        + "\n\n'n.a.' = the run diverged (symdae raises SolverError).  The RMS error against the reference is shown so that runs that complete "
+        + "\n\n'n.a.' = the run diverged (symdae raises SolverError).  The rel RMS (thesis, mean of blades) against the reference is shown so that runs that complete "
         "but only deliver a smoothed or wrong approximation are visible.\n"
     )
     return md, data
@@ -435,7 +406,7 @@ def table_3410(quick: bool) -> tuple[str, dict[str, Any]]:
             m = rotor(Ks, mono=True)
             r = rotor_run(m, "heerk4", h, t_ref, phi_ref, split=common.rotor_column_split(m))
             data[f"{Ks:g}/{h:g}"] = {k: v for k, v in r.items() if k not in ("t", "phi")}
-            ours = f"X (RMS {fmt(r['rms'], 2)})" if r["ok"] else "7"
+            ours = f"X (rel RMS {fmt(r['rel_rms'], 2)})" if r["ok"] else "7"
             cells.append(f"{ours} / {thesis_x.get((Ks, h), 'X')}")
         rows.append([fmt(h), *cells])
     # evidence: linear stability of HEERK4 with S_mon at (t0, x0): spectral radius of the
@@ -463,12 +434,12 @@ def table_3410(quick: bool) -> tuple[str, dict[str, Any]]:
         herk[f"{h:g}"] = {k: v for k, v in r.items() if k not in ("t", "phi")}
     md = (
         "### Table 3.4.10 - converging step widths for EERK4 with the column split S_mon (3.4.8), monolithic form (symdae / thesis; X = converges, 7 = does not)\n\n"
-        + markdown_table(["h", *[f"omega_s = {omega_s(k):.2f}" for k in levels]], rows)
+        + markdown_table(["h", *[f"omega_s = {common.omega_s(k):.2f}" for k in levels]], rows)
         + "\n\nLinear stability at (t0, x0): spectral radius of HEERK4's one-step matrix R(h) with S = S_mon "
         "(nilpotent, S_mon^2 = 0, so exp(hS) = I + hS) on x' = J x - above 1 means growth per step:\n\n"
-        + markdown_table(["h", *[f"omega_s = {omega_s(k):.2f}" for k in levels]], rho_rows)
+        + markdown_table(["h", *[f"omega_s = {common.omega_s(k):.2f}" for k in levels]], rho_rows)
         + "\n\nHERK4 (DAE form) at omega_s = 123.52 (thesis: needs h = 1e-4): "
-        + "; ".join(f"h = {h}: {'runs, RMS ' + fmt(v['rms'], 2) if v['ok'] else 'diverges'}" for h, v in herk.items())
+        + "; ".join(f"h = {h}: {'runs, rel RMS ' + fmt(v['rel_rms'], 2) if v['ok'] else 'diverges'}" for h, v in herk.items())
         + "\n"
     )
     return md, {"heerk4_column": data, "herk4_Ks3e7": herk}

@@ -1,11 +1,12 @@
 """Work-precision benchmark of issue 6: symdae against CasADi/SUNDIALS and SciPy on the rotor.
 
 Problem: the rotor of thesis Section 3.4 (models/rotor.toml, DAE form; models/rotor_monolithic.toml,
-monolithic ODE form), T = 10, error = relative RMS error (thesis Definition A.3.5) of each
-blade lag angle phi1..phi4, averaged over the four (the thesis's convention: it reproduces
-its Table 3.4.3; the stacked error is in the JSON as rms_stacked), on the output grid
-t = 0, 0.01, ..., 10 against the cached reference of benchmarks/data/ (SciPy DOP853,
-rtol 1e-13; see benchmarks/data/README.md).
+monolithic ODE form), T = 10, on the output grid t = 0, 0.01, ..., 10 against the cached
+reference of benchmarks/data/ (SciPy DOP853, rtol 1e-13; see benchmarks/data/README.md).
+Error: the relative RMS error of thesis Definition A.3.5 (common.rms_errors) in the thesis's
+convention, the mean of the per-blade errors of phi1..phi4 (``rel_rms``; it reproduces
+Table 3.4.3); all four blades stacked into one vector beside it (``rel_rms_stacked``).
+The error targets refer to ``rel_rms``.
 
 Contenders
   symdae heerk4 declared   compiled backend, DAE form, declared split (mast S2)
@@ -14,27 +15,33 @@ Contenders
   symdae heerk4 mono+col   compiled backend, monolithic form, the thesis's column split
                            S_mon (3.4.8), built from the Jacobian at (t0, x0) as (3.4.8)
                            describes (common.rotor_column_split)
-  casadi idas              DAE form (x, z = y, alg = g(t, x, z) - z), tolerance ladder
-  casadi cvodes            monolithic form, tolerance ladder
+  casadi idas              DAE form (x, z = y, alg = g(t, x, z) - z)
+  casadi cvodes            monolithic form
   scipy Radau / BDF        monolithic form, exact Jacobian (CasADi jacobian Function)
-CasADi integrators are built with JIT-compiled DAE functions (options jit=True,
-compiler="shell", jit_options.flags=[-O3]: CasADi compiles the generated C with the
-system compiler; the PyPI wheel has no built-in clang JIT), falling back to the default
-virtual machine with a note if that fails.
+Peers are tuned as a capable user would: ladders over rtol AND over atol (atol = r * rtol,
+r in ATOL_RATIOS; the angles are ~1e-2 rad), and the fastest setting that reaches a target
+counts.  CasADi integrators (CASADI_OPTIONS): JIT-compiled DAE functions and derivatives
+(common.JIT_OPTIONS: compiler "shell", gcc -O3; the PyPI wheel has no clang JIT), the
+dense LU of LAPACK as linear solver (n = 14: dense is right), the direct Newton scheme,
+max_num_steps 1e7.  SciPy: rhs and Jacobian JIT-compiled CasADi Functions called from Python.
 
-Timing
-  symdae: ``time`` = Solution.stats.wall_s (the integration's own time, setup excluded);
-          ``total`` = wall time of the whole simulate() call (plan, phi-functions, split,
-          consistent y0, loading the cached C library, integration).  The one-off C
-          compilation on a cold cache is reported separately (``first_call_s``).
-  peers:  ``time`` = the integrator call only (F(x0=..) / solve_ivp(..)); construction,
-          including CasADi's JIT compilation, is excluded (reported as ``setup_s``).
-  Every time is the median over repeats (``--repeats``, fewer for slow settings).
+Timing (two tables)
+  Integration: symdae ``time`` = Solution.stats.wall_s (the integration's own time);
+      peers ``time`` = the integrator call only (F(x0=..) / solve_ivp(..)).
+  Whole call: symdae ``total`` = wall time of the whole simulate() call with a warm build
+      cache (plan, phi-functions, consistent y0, loading the cached C library,
+      integration; the split analysis of "auto"/"column", done once per model, is added);
+      the one-off cold call (C build if not cached) is reported as ``first_call_s``.
+      Peers: ``call`` = ``time`` (construction excluded) and ``total`` = construction +
+      call (CasADi: ca.integrator(..), which includes its JIT compilation, since CasADi
+      keeps no build cache; SciPy: JIT-compiling rhs and Jacobian, once per Ks).
+  Every time is the median over repeats (``--repeats``, fewer for slow settings).  The
+  JSON records the load average at start and end.
 
 Usage
-  python benchmarks/work_precision.py            # full run, all Ks (a few minutes)
-  python benchmarks/work_precision.py --quick    # smoke run (< 60 s)
-  python benchmarks/work_precision.py --make-reference   # (re)compute the references
+  python benchmarks/work_precision.py            # full run, all Ks (about 25 minutes)
+  python benchmarks/work_precision.py --quick    # smoke run (< 90 s)
+References: python benchmarks/make_rotor_reference.py.
 Output: tables on stdout, benchmarks/out/work_precision.json, .md and
 benchmarks/out/work_precision_ks<Ks>.png.
 """
@@ -55,7 +62,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import casadi as ca
 import common
-from common import DT_OUT, PHI, T_END, log
+from common import DT_OUT, T_END, log
 from scipy.integrate import solve_ivp
 
 import symdae.analysis.split as split_mod
@@ -72,23 +79,18 @@ TOLS_QUICK = (1e-4, 1e-6)
 SCIPY_TOLS_FULL = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 SCIPY_TOLS_QUICK = (1e-3,)
 SCIPY_TIME_CAP = 8.0
-#: absolute tolerance = ATOL_FACTOR * relative tolerance (the angles are ~1e-2 rad).
-ATOL_FACTOR = 1e-3
+#: atol = ratio * rtol; each ratio is its own rtol ladder.
+ATOL_RATIOS_FULL = (1e-1, 1e-2, 1e-3)
+ATOL_RATIOS_QUICK = (1e-1, 1e-3)
+#: Options of the CasADi integrators besides the tolerances.
+CASADI_OPTIONS: dict[str, Any] = {"linear_solver": "lapacklu", "newton_scheme": "direct", "max_num_steps": 10**7, **common.JIT_OPTIONS}
 TARGETS = (1e-3, 1e-5)
 #: stop refining a ladder once the error is below this (two decades past the tighter target).
 ERR_FLOOR = 1e-7
 SYMDAE_PREFIX = "symdae"
 
 
-# ----------------------------------------------------------------------------- helpers
-def _ref_slice(t_ref: np.ndarray, phi_ref: np.ndarray, t: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Compare on the reference grid; for steps coarser than the grid, on the common points."""
-    if len(t) >= len(t_ref):
-        return phi[common.on_grid(t_ref, t)], phi_ref
-    idx = common.on_grid(t, t_ref)
-    return phi, phi_ref[idx]
-
-
+# ----------------------------------------------------------------------------- contenders
 class Symdae:
     """A symdae contender: a model form, a method and a split, over a step ladder."""
 
@@ -109,60 +111,53 @@ class Symdae:
             self.split_arg = split_mod.make_split(self.system, split)
             self.split_s = time.perf_counter() - t0
             self.note = "; ".join(x for x in (note, f"split analysis {self.split_s:.2f} s (once; in 'total'): {self.split_arg.name}: {self.split_arg.reason[:120]}") if x)
-        prefix = self.system.submodels[0].name
-        self.cols = [self.system.x_index[f"{'blades' if prefix == 'blades' else 'rotor'}.{p}"] for p in PHI]
-        self.first_call_s: float | None = None
+        self.cols = common.phi_columns(self.system)
+        # The cold call builds (or loads) the C library; every timed call below has a warm cache.
+        t0 = time.perf_counter()
+        simulate(self.system, self.method, 1e-4, 1e-3, split=self.split_arg, backend="compiled")
+        self.first_call_s = time.perf_counter() - t0
+        self.note = "; ".join(x for x in (self.note, f"first (cold) call {common.fmt(self.first_call_s)} s, includes the C build if not cached") if x)
 
-    def run(self, h: float, t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
+    def ladders(self, steps: tuple[float, ...], tols: tuple[float, ...], ratios: tuple[float, ...]) -> list[list[dict[str, float]]]:
+        """One ladder: the fixed steps ``h``."""
+        return [[{"h": h} for h in steps]]
+
+    def run(self, setting: dict[str, float], t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
+        h = setting["h"]
         every = max(1, round(DT_OUT / h)) if h <= DT_OUT else 1
         walls: list[float] = []
         totals: list[float] = []
         sol = None
-        for i in range(max(1, repeats)):
+        for _ in range(max(1, repeats)):
             t0 = time.perf_counter()
             try:
                 sol = simulate(self.system, self.method, h, T_END, split=self.split_arg, backend="compiled", every=every)
             except SymdaeError as exc:
-                total = time.perf_counter() - t0
-                if self.first_call_s is None:
-                    self.first_call_s = total
                 return {"status": "diverged", "message": str(exc).split(";")[0][:160]}
-            total = time.perf_counter() - t0 + self.split_s
-            if self.first_call_s is None:
-                self.first_call_s = total
+            totals.append(time.perf_counter() - t0 + self.split_s)
             walls.append(sol.stats.wall_s)
-            totals.append(total)
-            if i == 0 and sol.backend != "compiled":
-                self.note += "; WARNING: fell back to the python backend"
             if sum(totals) > budget:
                 break
         assert sol is not None
-        phi = sol.x[:, self.cols]
-        a, e = _ref_slice(t_ref, phi_ref, sol.t, phi)
-        err, err_stacked = common.phi_rms(a, e), common.rms_error(a, e)
+        if sol.backend != "compiled":
+            self.note += "; WARNING: fell back to the python backend"
+        err = common.errors_on_reference(t_ref, phi_ref, sol.t, sol.x[:, self.cols])
         return {
-            "status": "ok" if math.isfinite(err) else "diverged",
+            "status": "ok" if math.isfinite(err.thesis) else "diverged",
             "time_s": common.median(walls),
             "total_s": common.median(totals),
             "setup_s": common.median([t - w for t, w in zip(totals, walls, strict=True)]),
             "repeats": len(walls),
-            "rms": err,
-            "rms_stacked": err_stacked,
+            **err.as_dict(),
             "steps": sol.stats.steps,
             "f_evals": sol.stats.f_evaluations,
             "newton_iterations": sol.stats.newton_iterations,
         }
 
 
-#: CasADi's JIT through the system C compiler (the PyPI wheel ships no clang JIT plugin).
-JIT_OPTS: dict[str, Any] = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}}
-
-
-def _casadi_opts(tol: float, jit: bool) -> dict[str, Any]:
-    o: dict[str, Any] = {"reltol": tol, "abstol": ATOL_FACTOR * tol, "max_num_steps": 10**7}
-    if jit:
-        o.update(JIT_OPTS)
-    return o
+def _tolerance_ladders(tols: tuple[float, ...], ratios: tuple[float, ...]) -> list[list[dict[str, float]]]:
+    """One rtol ladder per atol ratio: settings ``{"rtol": r, "atol": ratio * r}``."""
+    return [[{"rtol": r, "atol": q * r} for r in tols] for q in ratios]
 
 
 class CasadiPeer:
@@ -170,59 +165,61 @@ class CasadiPeer:
 
     kind = "peer"
 
-    def __init__(self, plugin: str, Ks: float, jit: bool = True) -> None:
-        self.plugin, self.jit = plugin, jit
+    def __init__(self, plugin: str, Ks: float) -> None:
+        self.plugin = plugin
         self.name = f"casadi {plugin}"
-        model = common.ROTOR_DAE if plugin == "idas" else common.ROTOR_MONO
-        s = load(model, Ks=Ks)
-        self.x0 = s.x0
+        self.options = dict(CASADI_OPTIONS)
+        s = load(common.ROTOR_DAE if plugin == "idas" else common.ROTOR_MONO, Ks=Ks)
+        self.args: dict[str, Any] = {"x0": s.x0}
         if plugin == "idas":
             self.dae = {"x": s.x_sym, "z": s.y_sym, "t": s.t_sym, "ode": s.numeric(s.f_sym), "alg": s.numeric(s.g_sym) - s.y_sym}
-            self.z0 = newton_outputs(s, s.t0, s.x0)
-            prefix = "blades"
+            self.args["z0"] = newton_outputs(s, s.t0, s.x0)
         else:
             self.dae = {"x": s.x_sym, "t": s.t_sym, "ode": s.numeric(s.f_sym)}
-            self.z0 = None
-            prefix = "rotor"
-        self.cols = [s.x_index[f"{prefix}.{p}"] for p in PHI]
-        self.note = ("DAE form" if plugin == "idas" else "monolithic form") + ", JIT-compiled DAE functions (gcc -O3)" if jit else ""
+        self.x0_phi = s.x0[common.phi_columns(s)]
+        self.cols = common.phi_columns(s)
+        form = "DAE form" if plugin == "idas" else "monolithic form"
+        self.note = f"{form}; options {self._options_text()}"
 
-    def run(self, tol: float, t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
+    def _options_text(self) -> str:
+        return ", ".join(f"{k}={v}" for k, v in self.options.items() if k != "jit_options") + " (gcc -O3)" * bool(self.options.get("jit"))
+
+    def ladders(self, steps: tuple[float, ...], tols: tuple[float, ...], ratios: tuple[float, ...]) -> list[list[dict[str, float]]]:
+        return _tolerance_ladders(tols, ratios)
+
+    def _build(self, t_ref: np.ndarray, setting: dict[str, float]) -> Any:
+        return ca.integrator(f"wp_{self.plugin}", self.plugin, self.dae, float(t_ref[0]), t_ref, {"reltol": setting["rtol"], "abstol": setting["atol"], **self.options})
+
+    def run(self, setting: dict[str, float], t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
         t0 = time.perf_counter()
         try:
-            F = ca.integrator(f"wp_{self.plugin}", self.plugin, self.dae, float(t_ref[0]), t_ref, _casadi_opts(tol, self.jit))
+            F = self._build(t_ref, setting)
         except RuntimeError as exc:
-            if not self.jit:
+            if not self.options.get("jit"):
                 raise
-            log(f"  [note] {self.name}: JIT construction failed ({str(exc)[:100]}); falling back to the default")
-            self.jit = False
-            self.note = self.note.replace("JIT-compiled DAE functions (gcc -O3)", "default functions (JIT failed)")
-            F = ca.integrator(f"wp_{self.plugin}", self.plugin, self.dae, float(t_ref[0]), t_ref, _casadi_opts(tol, False))
+            log(f"  [note] {self.name}: JIT construction failed ({str(exc)[:100]}); continuing without JIT")
+            for k in common.JIT_OPTIONS:
+                self.options.pop(k)
+            self.note = f"{self.note.split('; options')[0]}; options {self._options_text()} (JIT failed)"
+            t0 = time.perf_counter()
+            F = self._build(t_ref, setting)
         setup = time.perf_counter() - t0
-        args: dict[str, Any] = {"x0": self.x0}
-        if self.z0 is not None:
-            args["z0"] = self.z0
-
-        def call() -> Any:
-            return F(**args)
-
         try:
-            tm, times, res = common.median_time(call, repeats, budget)
+            tm, times, res = common.median_time(lambda: F(**self.args), repeats, budget)
         except RuntimeError as exc:
             return {"status": "failed", "message": str(exc).strip().splitlines()[-1][:160], "setup_s": setup}
         st = F.stats()
-        xs = np.array(res["xf"])
-        phi = xs[self.cols, :].T
-        if phi.shape[0] == len(t_ref) - 1:
-            phi = np.vstack([self.x0[self.cols][None, :], phi])
-        err = common.phi_rms(phi, phi_ref)
+        phi = np.array(res["xf"])[self.cols, :].T
+        if phi.shape[0] == len(t_ref) - 1:  # CasADi versions that omit the initial point
+            phi = np.vstack([self.x0_phi[None, :], phi])
+        err = common.rms_errors(phi, phi_ref)
         return {
-            "status": "ok" if st.get("success", True) and math.isfinite(err) else "failed",
+            "status": "ok" if st.get("success", True) and math.isfinite(err.thesis) else "failed",
             "time_s": tm,
             "setup_s": setup,
+            "total_s": setup + tm,
             "repeats": len(times),
-            "rms": err,
-            "rms_stacked": common.rms_error(phi, phi_ref),
+            **err.as_dict(),
             "steps": int(st.get("nsteps", 0)),
             "f_evals": int(st.get("nfevals", 0)),
             "jac_evals": int(st.get("nlinsetups", 0)),
@@ -240,29 +237,28 @@ class ScipyPeer:
         s = load(common.ROTOR_MONO, Ks=Ks)
         self.x0 = s.x0
         fx = s.numeric(s.f_sym)
-        args = ([s.t_sym, s.x_sym], [fx]), ([s.t_sym, s.x_sym], [ca.densify(ca.jacobian(fx, s.x_sym))])
-        try:  # JIT-compile rhs and Jacobian (as for the CasADi peers); fall back to CasADi's VM
-            f, J = (ca.Function(n, *a, JIT_OPTS) for n, a in zip(("wp_f", "wp_J"), args, strict=True))
-            how = "JIT-compiled (gcc -O3)"
-        except RuntimeError as exc:
-            log(f"  [note] {self.name}: JIT failed ({str(exc)[:80]}); using CasADi's virtual machine")
-            f, J = (ca.Function(n, *a) for n, a in zip(("wp_f", "wp_J"), args, strict=True))
-            how = "CasADi VM (JIT failed)"
+        t0 = time.perf_counter()
+        f, how = common.jit_function("wp_f", [s.t_sym, s.x_sym], [fx])
+        J, _ = common.jit_function("wp_J", [s.t_sym, s.x_sym], [ca.densify(ca.jacobian(fx, s.x_sym))])
+        self.setup_s = time.perf_counter() - t0
         self.fun = lambda t, x: np.asarray(f(t, x)).ravel()
         self.jac = lambda t, x: np.asarray(J(t, x))
-        self.cols = [s.x_index[f"rotor.{p}"] for p in PHI]
-        self.note = f"monolithic form, exact Jacobian; rhs and Jacobian CasADi Functions {how}, called from Python"
+        self.cols = common.phi_columns(s)
+        self.note = f"monolithic form, exact Jacobian; rhs and Jacobian CasADi Functions {how}, called from Python; setup (once per Ks) {self.setup_s:.2f} s"
 
-    def run(self, tol: float, t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
+    def ladders(self, steps: tuple[float, ...], tols: tuple[float, ...], ratios: tuple[float, ...]) -> list[list[dict[str, float]]]:
+        return _tolerance_ladders(SCIPY_TOLS_QUICK if tols == TOLS_QUICK else SCIPY_TOLS_FULL, ratios)
+
+    def run(self, setting: dict[str, float], t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
         def call() -> Any:
-            return solve_ivp(self.fun, (t_ref[0], t_ref[-1]), self.x0, method=self.method, t_eval=t_ref, rtol=tol, atol=ATOL_FACTOR * tol, jac=self.jac)
+            return solve_ivp(self.fun, (t_ref[0], t_ref[-1]), self.x0, method=self.method, t_eval=t_ref, rtol=setting["rtol"], atol=setting["atol"], jac=self.jac)
 
         tm, times, sol = common.median_time(call, repeats, budget)
         if not sol.success:
             return {"status": "failed", "message": sol.message[:160], "time_s": tm}
-        phi = sol.y[self.cols].T
-        err = common.phi_rms(phi, phi_ref)
-        return {"status": "ok", "time_s": tm, "setup_s": 0.0, "repeats": len(times), "rms": err, "rms_stacked": common.rms_error(phi, phi_ref), "steps": None, "f_evals": int(sol.nfev), "jac_evals": int(sol.njev), "lu": int(sol.nlu)}
+        err = common.rms_errors(sol.y[self.cols].T, phi_ref)
+        return {"status": "ok", "time_s": tm, "setup_s": self.setup_s, "total_s": self.setup_s + tm, "repeats": len(times), **err.as_dict(),
+                "steps": None, "f_evals": int(sol.nfev), "jac_evals": int(sol.njev), "lu": int(sol.nlu)}
 
 
 # ----------------------------------------------------------------------------- driver
@@ -290,77 +286,75 @@ def contenders(Ks: float) -> list[Any]:
     return out
 
 
-def run_level(Ks: float, steps: tuple[float, ...], tols: tuple[float, ...], repeats: int, budget: float, time_cap: float) -> dict[str, Any]:
+def setting_label(setting: dict[str, float]) -> str:
+    """``h=0.001`` or ``rtol=1e-06, atol=1e-08`` (atol also as a multiple of rtol)."""
+    if "h" in setting:
+        return f"h={setting['h']:g}"
+    return f"rtol={setting['rtol']:g}, atol={setting['atol']:g} ({setting['atol'] / setting['rtol']:g} rtol)"
+
+
+def run_level(Ks: float, steps: tuple[float, ...], tols: tuple[float, ...], ratios: tuple[float, ...], repeats: int, budget: float, time_cap: float) -> dict[str, Any]:
     t_ref, phi_ref = common.reference(Ks)
     rows: list[dict[str, Any]] = []
     notes: dict[str, str] = {}
     for c in contenders(Ks):
-        ladder = steps if c.kind == "symdae" else tols
-        cap = time_cap
-        if isinstance(c, ScipyPeer):
-            ladder = SCIPY_TOLS_QUICK if tols == TOLS_QUICK else SCIPY_TOLS_FULL
-            cap = min(time_cap, SCIPY_TIME_CAP)
+        cap = min(time_cap, SCIPY_TIME_CAP) if isinstance(c, ScipyPeer) else time_cap
+        for ladder in c.ladders(steps, tols, ratios):
+            for setting in ladder:
+                try:
+                    r = c.run(setting, t_ref, phi_ref, repeats, budget)
+                except Exception as exc:  # a contender crashing must not end the benchmark
+                    r = {"status": "failed", "message": f"{type(exc).__name__}: {str(exc)[:140]}"}
+                    traceback.print_exc(limit=2)
+                r = {"contender": c.name, "kind": c.kind, "setting": setting_label(setting), **setting, **r}
+                rows.append(r)
+                log(f"  {c.name:24s} {r['setting']:34s} {r['status']:8s} time={common.fmt(r.get('time_s'))} s"
+                    f" total={common.fmt(r.get('total_s'))} s rel_rms={common.fmt(r.get('rel_rms'))}")
+                if r["status"] == "ok" and (r["rel_rms"] < ERR_FLOOR or r.get("time_s", 0) > cap):
+                    break
         notes[c.name] = c.note
-        for v in ladder:
-            try:
-                r = c.run(v, t_ref, phi_ref, repeats, budget)
-            except Exception as exc:  # a contender crashing must not end the benchmark
-                r = {"status": "failed", "message": f"{type(exc).__name__}: {str(exc)[:140]}"}
-                traceback.print_exc(limit=2)
-            r = {"contender": c.name, "kind": c.kind, "setting": ("h" if c.kind == "symdae" else "rtol"), "value": v, **r}
-            rows.append(r)
-            broken = r["status"] == "failed" and "Error:" in r.get("message", "") and c.kind == "symdae"
-            log(
-                f"  {c.name:24s} {r['setting']}={v:<8g} {r['status']:8s} time={common.fmt(r.get('time_s'))} s"
-                f" total={common.fmt(r.get('total_s'))} rms={common.fmt(r.get('rms'))}"
-            )
-            if broken:
-                log(f"  [note] {c.name}: raised {r['message'][:80]}; rest of its ladder skipped")
-                notes[c.name] = "; ".join(x for x in (notes[c.name], f"skipped: {r['message'][:100]}") if x)
-                break
-            if r["status"] == "ok" and (r["rms"] < ERR_FLOOR or r.get("time_s", 0) > cap):
-                break
-        if c.kind == "symdae":
-            notes[c.name] = "; ".join(x for x in (notes[c.name], f"first call {common.fmt(c.first_call_s)} s (includes C build if not cached)") if x)
-    return {"Ks": Ks, "omega_s": omega_s(Ks), "rows": rows, "notes": notes, "targets": targets(rows)}
+    return {"Ks": Ks, "omega_s": common.omega_s(Ks), "rows": rows, "notes": notes, "targets": targets(rows)}
 
 
-def omega_s(Ks: float) -> float:
-    a, b, mb, Izb = 0.2, 2.5, 31.9, 259.0  # models/rotor.toml
-    return math.sqrt(Ks / (4 * (a + b) ** 2 * mb + 4 * Izb))
+def _fastest(rows: list[dict[str, Any]], key: str) -> dict[str, Any] | None:
+    return min(rows, key=lambda r: r[key]) if rows else None
 
 
 def targets(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Per error target: each contender's fastest setting reaching it and its ratio to symdae's best."""
+    """Per error target (on ``rel_rms``): the fastest setting reaching it, by integration time and by whole call.
+
+    For each contender: ``best`` (least ``time_s``) and ``best_total`` (least ``total_s``).
+    ``speedup`` = fastest peer's call / symdae's best integration; ``speedup_total_vs_call``
+    = fastest peer's call (construction excluded) / symdae's best whole simulate() call;
+    ``speedup_total_vs_total`` = fastest peer's construction + call / symdae's best whole call.
+    """
     out: dict[str, Any] = {}
     names = list(dict.fromkeys(r["contender"] for r in rows))
+
+    def brief(r: dict[str, Any] | None) -> dict[str, Any] | None:
+        return r and {k: r.get(k) for k in ("contender", "setting", "time_s", "total_s", "setup_s", "rel_rms", "rel_rms_stacked")}
+
     for tgt in TARGETS:
-        best: dict[str, dict[str, Any] | None] = {}
-        for n in names:
-            ok = [r for r in rows if r["contender"] == n and r["status"] == "ok" and r["rms"] <= tgt]
-            best[n] = min(ok, key=lambda r: r["time_s"]) if ok else None
-        sym = [b for n, b in best.items() if b and n.startswith(SYMDAE_PREFIX)]
-        sym_best = min(sym, key=lambda r: r["time_s"]) if sym else None
-        sym_best_total = min((b["total_s"] for b in sym), default=None)
-        entries = []
-        for n, b in best.items():
-            e: dict[str, Any] = {"contender": n, "reached": b is not None}
-            if b:
-                e.update({"setting": f"{b['setting']}={b['value']:g}", "time_s": b["time_s"], "rms": b["rms"], "total_s": b.get("total_s")})
-                if sym_best:
-                    e["ratio_vs_symdae_best"] = b["time_s"] / sym_best["time_s"]
-            entries.append(e)
-        peers = [e for e in entries if e["reached"] and not e["contender"].startswith(SYMDAE_PREFIX)]
-        fastest_peer = min(peers, key=lambda e: e["time_s"]) if peers else None
+        ok = {n: [r for r in rows if r["contender"] == n and r["status"] == "ok" and r["rel_rms"] <= tgt] for n in names}
+        entries = {n: {"best": brief(_fastest(v, "time_s")), "best_total": brief(_fastest(v, "total_s"))} for n, v in ok.items()}
+        sym = [r for n, v in ok.items() if n.startswith(SYMDAE_PREFIX) for r in v]
+        peer = [r for n, v in ok.items() if not n.startswith(SYMDAE_PREFIX) for r in v]
+        sb, sbt = _fastest(sym, "time_s"), _fastest(sym, "total_s")
+        fp, fpt = _fastest(peer, "time_s"), _fastest(peer, "total_s")
         out[f"{tgt:g}"] = {
             "entries": entries,
-            "symdae_best": sym_best and {"contender": sym_best["contender"], "setting": f"h={sym_best['value']:g}", "time_s": sym_best["time_s"], "total_s": sym_best["total_s"], "rms": sym_best["rms"]},
-            "symdae_best_total_s": sym_best_total,
-            "fastest_peer": fastest_peer,
-            "speedup": (fastest_peer["time_s"] / sym_best["time_s"]) if (fastest_peer and sym_best) else None,
-            "speedup_total": (fastest_peer["time_s"] / sym_best_total) if (fastest_peer and sym_best_total) else None,
+            "symdae_best": brief(sb),
+            "symdae_best_total": brief(sbt),
+            "fastest_peer": brief(fp),
+            "fastest_peer_total": brief(fpt),
+            "speedup": fp["time_s"] / sb["time_s"] if fp and sb else None,
+            "speedup_total_vs_call": fp["time_s"] / sbt["total_s"] if fp and sbt else None,
+            "speedup_total_vs_total": fpt["total_s"] / sbt["total_s"] if fpt and sbt else None,
         }
     return out
+
+
+ERR_HEADERS = ["rel RMS (thesis, mean of blades)", "rel RMS (stacked)"]
 
 
 def level_markdown(level: dict[str, Any]) -> str:
@@ -369,43 +363,56 @@ def level_markdown(level: dict[str, Any]) -> str:
     rows = []
     for r in level["rows"]:
         work = ", ".join(f"{k}={r[k]}" for k in ("steps", "f_evals", "jac_evals") if r.get(k) is not None)
-        rows.append([r["contender"], f"{r['setting']}={r['value']:g}", r["status"], r.get("time_s"), r.get("total_s"), r.get("rms"), work or r.get("message", "")])
-    t1 = common.markdown_table(["contender", "setting", "status", "time [s]", "total [s]", "RMS error", "work / message"], rows)
+        rows.append([r["contender"], r["setting"], r["status"], r.get("time_s"), r.get("setup_s"), r.get("total_s"), r.get("rel_rms"), r.get("rel_rms_stacked"), work or r.get("message", "")])
+    t1 = common.markdown_table(["contender", "setting", "status", "time [s]", "setup [s]", "total [s]", *ERR_HEADERS, "work / message"], rows)
     trows = []
     for tgt, d in level["targets"].items():
-        for e in d["entries"]:
-            trows.append([tgt, e["contender"], e.get("setting", "not reached"), e.get("time_s"), e.get("rms"), e.get("ratio_vs_symdae_best")])
-    t2 = common.markdown_table(["target", "contender", "fastest setting", "time [s]", "RMS error", "time / symdae best"], trows)
-    summ = []
-    for tgt, d in level["targets"].items():
-        sb, fp = d["symdae_best"], d["fastest_peer"]
-        sb_txt = f"{sb['contender']} {sb['setting']} {sb['time_s']:.3g} s (total {sb['total_s']:.3g} s)" if sb else "not reached"
-        fp_txt = f"{fp['contender']} {fp['setting']} {fp['time_s']:.3g} s" if fp else "none reached"
-        summ.append(
-            f"- target {tgt}: symdae best = {sb_txt}; fastest peer = {fp_txt}; "
-            f"speed-up {common.fmt(d['speedup'])}x (vs symdae total: {common.fmt(d['speedup_total'])}x)"
-        )
+        for n, e in d["entries"].items():
+            b, bt = e["best"], e["best_total"]
+            trows.append([tgt, n, b["setting"] if b else "not reached", b and b["time_s"], b and b["rel_rms"],
+                          bt["setting"] if bt else "not reached", bt and bt["total_s"]])
+    t2 = common.markdown_table(["target", "contender", "fastest setting (time)", "time [s]", ERR_HEADERS[0], "fastest setting (total)", "total [s]"], trows)
     notes = "\n".join(f"- {k}: {v}" for k, v in level["notes"].items() if v)
-    return head + t1 + "\n\n" + t2 + "\n\n" + "\n".join(summ) + "\n\nNotes:\n" + notes + "\n"
+    return head + t1 + "\n\n" + t2 + "\n\nNotes:\n" + notes + "\n"
+
+
+def _cell(r: dict[str, Any] | None, key: str, short: bool = True) -> str:
+    if not r:
+        return "not reached"
+    name = r["contender"].replace("symdae ", "") if short else r["contender"]
+    return f"{r[key]:.3g} ({name}, {r['setting']})"
+
+
+def _ratio(x: float | None, goal: bool = False) -> str:
+    """``5.3x``; with ``goal``, marks the project's 10x goal (defined on integration time) where met."""
+    return f"{x:.2g}x" + (" (goal met)" if goal and x >= 10 else "") if x else "-"
 
 
 def headline(levels: list[dict[str, Any]]) -> str:
+    """Table 1: integration time (symdae stats.wall_s vs the peer's integrator call)."""
     rows = []
     for lv in levels:
         row: list[Any] = [f"{lv['Ks']:g}", f"{lv['omega_s']:.2f}"]
         for tgt in TARGETS:
             d = lv["targets"][f"{tgt:g}"]
-            sb, fp = d["symdae_best"], d["fastest_peer"]
-            row += [
-                f"{sb['time_s']:.3g} ({sb['contender'].replace('symdae ', '')}, {sb['setting']})" if sb else "not reached",
-                f"{fp['time_s']:.3g} ({fp['contender']}, {fp['setting']})" if fp else "none",
-                (f"{d['speedup']:.2g}x" if d["speedup"] else "-") + (" (goal met)" if d["speedup"] and d["speedup"] >= 10 else ""),
-            ]
+            row += [_cell(d["symdae_best"], "time_s"), _cell(d["fastest_peer"], "time_s", False), _ratio(d["speedup"], goal=True)]
         rows.append(row)
     hdr = ["Ks", "omega_s"]
     for tgt in TARGETS:
-        hdr += [f"symdae best @{tgt:g} [s]", f"fastest peer @{tgt:g} [s]", "speed-up"]
+        hdr += [f"symdae best @{tgt:g}: integration [s]", f"fastest peer @{tgt:g}: call [s]", "speed-up"]
     return common.markdown_table(hdr, rows)
+
+
+def headline_total(levels: list[dict[str, Any]]) -> str:
+    """Table 2: symdae's whole simulate() call (warm cache) vs the peer's call and its construction + call."""
+    rows = []
+    for lv in levels:
+        for tgt in TARGETS:
+            d = lv["targets"][f"{tgt:g}"]
+            rows.append([f"{lv['Ks']:g}", f"{tgt:g}", _cell(d["symdae_best_total"], "total_s"), _cell(d["fastest_peer"], "time_s", False),
+                         _ratio(d["speedup_total_vs_call"]), _cell(d["fastest_peer_total"], "total_s", False), _ratio(d["speedup_total_vs_total"])])
+    return common.markdown_table(["Ks", "target", "symdae best: whole simulate() [s]", "fastest peer: call only [s]", "speed-up (call / simulate)",
+                                  "fastest peer: construction + call [s]", "speed-up (construction + call / simulate)"], rows)
 
 
 def plot_level(level: dict[str, Any], path: Path) -> None:
@@ -417,14 +424,14 @@ def plot_level(level: dict[str, Any], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 5))
     names = list(dict.fromkeys(r["contender"] for r in level["rows"]))
     for n in names:
-        pts = [(r["time_s"], r["rms"]) for r in level["rows"] if r["contender"] == n and r["status"] == "ok" and r["rms"] > 0]
+        pts = sorted((r["time_s"], r["rel_rms"]) for r in level["rows"] if r["contender"] == n and r["status"] == "ok" and r["rel_rms"] > 0)
         if pts:
             x, y = zip(*pts, strict=True)
-            ax.loglog(x, y, "o-" if n.startswith(SYMDAE_PREFIX) else "s--", label=n, ms=4)
+            ax.loglog(x, y, "o-" if n.startswith(SYMDAE_PREFIX) else "s", label=n, ms=4)
     for tgt in TARGETS:
         ax.axhline(tgt, color="grey", lw=0.6, ls=":")
     ax.set_xlabel("wall time [s] (symdae: integration only; peers: integrator call only)")
-    ax.set_ylabel("relative RMS error (mean over phi1..phi4)")
+    ax.set_ylabel("rel RMS (thesis, mean of blades phi1..phi4)")
     ax.set_title(f"rotor, T = 10, Ks = {level['Ks']:g} (omega_s = {level['omega_s']:.2f})")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
@@ -433,35 +440,18 @@ def plot_level(level: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
-def make_references(levels: tuple[float, ...]) -> None:
-    info_path = common.DATA / "reference_info.json"
-    import json
-
-    infos = json.loads(info_path.read_text()) if info_path.exists() else {}
-    for Ks in levels:
-        t, phi, info = common.make_reference(Ks)
-        common.save_reference(common.reference_path(Ks), t, phi)
-        infos[common.ks_tag(Ks)] = info
-        log(f"reference Ks={Ks:g}: {info}")
-        common.write_json(info_path, infos)
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="smoke run: Ks = 3e4 only, 3 steps, 2 tolerances, 1 repeat")
+    ap.add_argument("--quick", action="store_true", help="smoke run: Ks = 3e4 only, 3 steps, 2 tolerances x 2 atol ratios, 1 repeat")
     ap.add_argument("--ks", type=float, nargs="*", help="stiffness levels (default: all five)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--budget", type=float, default=4.0, help="stop repeating a setting after this many seconds")
     ap.add_argument("--time-cap", type=float, default=6.0, help="stop a tolerance/step ladder after a run this slow")
-    ap.add_argument("--make-reference", action="store_true", help="recompute the cached references and exit")
     ap.add_argument("--out", type=Path, default=common.OUT)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     levels = tuple(args.ks) if args.ks else ((3e4,) if args.quick else common.KS_LEVELS)
-    if args.make_reference:
-        make_references(levels)
-        return 0
-    steps, tols = (STEPS_QUICK, TOLS_QUICK) if args.quick else (STEPS_FULL, TOLS_FULL)
+    steps, tols, ratios = (STEPS_QUICK, TOLS_QUICK, ATOL_RATIOS_QUICK) if args.quick else (STEPS_FULL, TOLS_FULL, ATOL_RATIOS_FULL)
     repeats = 1 if args.quick else args.repeats
     mach = common.machine()
     log(f"machine: {common.machine_line(mach)}")
@@ -469,12 +459,25 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.perf_counter()
     for Ks in levels:
         log(f"Ks = {Ks:g}")
-        results.append(run_level(Ks, steps, tols, repeats, args.budget, 2.0 if args.quick else args.time_cap))
-    md = ["# Work-precision: rotor, T = 10, relative RMS error (Def. A.3.5, mean over phi1..phi4)\n", f"Machine: {common.machine_line(mach)}\n",
-          "Command: `python benchmarks/work_precision.py" + (" --quick" if args.quick else "") + "`\n",
-          ("time = integration only (symdae: Solution.stats.wall_s; peers: the integrator call, construction/JIT excluded); "
-           "total = symdae's whole simulate() call including setup. Medians of repeats.\n"),
-          "## Headline\n", headline(results), ""]
+        results.append(run_level(Ks, steps, tols, ratios, repeats, args.budget, 2.0 if args.quick else args.time_cap))
+    load_end = common.load_average()
+    md = [
+        "# Work-precision: rotor, T = 10, relative RMS error (Def. A.3.5) of phi1..phi4\n",
+        f"Machine: {common.machine_line(mach)}; load average at the end {common.fmt(load_end and load_end[0])}\n",
+        "Command: `python benchmarks/work_precision.py" + (" --quick" if args.quick else "") + "`\n",
+        "Error: rel RMS (thesis, mean of blades) = mean of the four per-blade relative RMS errors (the targets refer to it); "
+        "rel RMS (stacked) = all blades stacked into one vector. Medians of repeats.\n",
+        "## Integration time\n",
+        "symdae: Solution.stats.wall_s; peers: the integrator call only (construction and JIT excluded).\n",
+        headline(results),
+        "",
+        "## Whole call\n",
+        "symdae: the whole simulate() call with a warm build cache (plan, phi-functions, consistent y0, loading the cached library, "
+        "integration; plus the one-off split analysis of auto/column). Peers: the call only, and construction + call "
+        "(CasADi's construction includes its JIT compilation; SciPy's is JIT-compiling rhs and Jacobian).\n",
+        headline_total(results),
+        "",
+    ]
     md += [level_markdown(lv) for lv in results]
     text = "\n".join(md)
     print("\n" + text)
@@ -486,8 +489,9 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as exc:  # plotting must not lose the measurements
             log(f"[warning] plot failed: {exc}")
     common.write_json(args.out / "work_precision.json", {
-        "machine": mach, "quick": args.quick, "repeats": repeats, "targets": TARGETS, "dt_out": DT_OUT, "T": T_END,
-        "atol_factor": ATOL_FACTOR, "wall_s": time.perf_counter() - t_start, "levels": results,
+        "machine": mach, "load_average_start": mach["load_average"], "load_average_end": load_end,
+        "quick": args.quick, "repeats": repeats, "targets": TARGETS, "dt_out": DT_OUT, "T": T_END,
+        "atol_ratios": ratios, "casadi_options": CASADI_OPTIONS, "wall_s": time.perf_counter() - t_start, "levels": results,
     })
     log(f"wrote {args.out / 'work_precision.json'} ({time.perf_counter() - t_start:.1f} s)")
     return 0

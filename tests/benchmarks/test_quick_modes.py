@@ -36,9 +36,19 @@ def test_work_precision_quick(tmp_path: Path) -> None:
     names = {r["contender"] for r in level["rows"]}
     assert {"symdae heerk4 declared", "casadi idas", "casadi cvodes"} <= names
     ok = [r for r in level["rows"] if r["contender"] == "symdae heerk4 declared" and r["status"] == "ok"]
-    assert ok and all(0 <= r["rms"] < 1 for r in ok)
+    assert ok and all(0 <= r["rel_rms"] < 1 and 0 <= r["rel_rms_stacked"] < 1 for r in ok)
+    # the peers are run over rtol and over atol (atol = ratio * rtol)
+    cvodes = [r for r in level["rows"] if r["contender"] == "casadi cvodes"]
+    assert len({r["rtol"] for r in cvodes}) >= 2 and len({round(r["atol"] / r["rtol"], 12) for r in cvodes}) >= 2
     assert set(level["targets"]) == {"0.001", "1e-05"}
+    assert len(data["load_average_start"]) == len(data["load_average_end"]) == 3
     assert (tmp_path / "work_precision_ks3e4.png").is_file()
+
+
+def test_split_analysis_quick(tmp_path: Path) -> None:
+    data = _run("split_analysis.py", tmp_path)
+    (row,) = data["table3_auto_split"]
+    assert row["Ks"] == 3e4 and 0 < row["rel_rms"] < 1 and 0 < row["rel_rms_stacked"] < 1
 
 
 def test_scaling_quick(tmp_path: Path) -> None:

@@ -453,6 +453,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     args.out.mkdir(parents=True, exist_ok=True)
+    load_start = common.load_average()
     t0 = time.perf_counter()
     parts: list[str] = [
         "# The thesis's numerical results regenerated with symdae\n",
@@ -479,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
         print(md, flush=True)
     text = "\n".join(parts)
     (args.out / "thesis.md").write_text(text)
-    common.write_json(args.out / "thesis.json", {"quick": args.quick, "machine": common.machine(), "wall_s": time.perf_counter() - t0, "items": data})
+    common.write_json(args.out / "thesis.json", {"quick": args.quick, "machine": common.machine(), "load_average_start": load_start, "load_average_end": common.load_average(), "wall_s": time.perf_counter() - t0, "items": data})
     log(f"wrote {args.out / 'thesis.md'} and thesis.json ({time.perf_counter() - t0:.1f} s)")
     return 0
 

@@ -39,7 +39,7 @@ Timing (two tables)
   JSON records the load average at start and end.
 
 Usage
-  python benchmarks/work_precision.py            # full run, all Ks (about 25 minutes)
+  python benchmarks/work_precision.py            # full run, all Ks (longer than the ~12 min before the atol ladders; not yet timed)
   python benchmarks/work_precision.py --quick    # smoke run (< 90 s)
 References: python benchmarks/make_rotor_reference.py.
 Output: tables on stdout, benchmarks/out/work_precision.json, .md and

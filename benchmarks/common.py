@@ -69,6 +69,8 @@ def rel_rms(approx: np.ndarray, exact: np.ndarray) -> float:
 
         \varepsilon(x) = \sqrt{\frac{\sum_{k=0}^{N} [x_k - x(t_k)]^2}{\sum_{k=0}^{N} [x(t_k)]^2}},
 
+    (the PDF text writes ``x`` for both the approximation vector in R^(N+1) and the exact
+    solution x: R+ -> R; the accent that told them apart was lost in the extraction),
     i.e. the root of the error's sum of squares over the reference's sum of squares, both
     over all ``N + 1`` grid points including ``t_0`` (it is relative, not a mean: the
     ``1/(N + 1)`` factors cancel).  For an array of any shape the sums run over all its
@@ -112,7 +114,8 @@ class RmsErrors:
     ----------
     thesis
         The thesis's convention: the mean of the per-variable errors :func:`rel_rms`
-        (for the rotor, the mean of the four per-blade errors of phi1..phi4).  It reproduces
+        (for the rotor, the mean of the four per-blade errors of phi1..phi4).  The thesis
+        does not state how it combines variables; this convention reproduces
         the thesis's Table 3.4.3 (HEERK4, h = 1e-3: 7.31e-6 against the printed 7.3e-6);
         this is the error the benchmarks compare with their targets.
     stacked

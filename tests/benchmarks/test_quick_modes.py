@@ -3,6 +3,7 @@
 The scripts run as subprocesses with this interpreter, writing into a temporary
 ``--out`` folder.  No timing is asserted, ever: the numbers depend on the machine.
 Each takes 6-45 s on a busy 2-core machine (under the ~60 s limit for unmarked tests).
+The error function itself is tested in test_error_function.py.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from symdae.analysis.split import Split, fbar_function, make_split
+from symdae.analysis.split import Split, make_split
 from symdae.analysis.structure import newton_outputs, reduced_jacobian, structure_of
 from symdae.codegen.build import build_library, has_compiler
 from symdae.errors import MethodError, SolverError, SymdaeError
@@ -96,7 +96,7 @@ def make_plan(
     if newton_max_iter < 1:
         raise MethodError(f"newton_max_iter must be >= 1, got {newton_max_iter}")
     sp = resolve_split(system, m, split, stiff_param)
-    S = np.asarray(sp.S)
+    S = sp.constant_S
     segments = tuple(Segment(hk, nk, m.coefficients(hk * S)) for hk, nk in ((h, n_full), (h_last, 1)) if nk and hk)
     y0 = newton_outputs(system, t_start, x_start)
     return Plan(
@@ -105,7 +105,6 @@ def make_plan(
         split=sp,
         segments=segments,
         structure=structure_of(system),
-        fbar=fbar_function(system, sp),
         t0=t_start,
         t_end=float(until) if h_last else t_start + n_full * h,
         x0=x_start,

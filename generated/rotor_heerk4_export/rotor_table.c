@@ -36,4 +36,4 @@ const char* const sd_y_names[] = {
     "mast.alphaRH"
 };
 
-const sd_model sd_the_model = {14, 7, 2, rotor_f, sd_phases, sd_x_names, sd_y_names};
+const sd_model sd_the_model = {14, 7, 2, rotor_f, rotor_jacobians, sd_phases, sd_x_names, sd_y_names};

@@ -6,11 +6,12 @@
 #define SD_NX 14
 #define SD_NY 7
 #define SD_SZ_ARG 3
-#define SD_SZ_RES 2
+#define SD_SZ_RES 4
 #define SD_SZ_IW 0
-#define SD_SZ_W 67
+#define SD_SZ_W 222
 
 int rotor_f(const double** arg, double** res, int* iw, double* w, int mem);
+int rotor_jacobians(const double** arg, double** res, int* iw, double* w, int mem);
 int rotor_out0(const double** arg, double** res, int* iw, double* w, int mem);
 int rotor_res1(const double** arg, double** res, int* iw, double* w, int mem);
 int rotor_jac1(const double** arg, double** res, int* iw, double* w, int mem);

@@ -158,10 +158,197 @@ int sd_solve_outputs(const sd_model* m, const sd_coeffs* c, sd_work* w, double t
     return SD_OK;
 }
 
+/* ------------------------------------------------------------------ state-following splits */
+long sd_track_size(void) { return (long)sizeof(sd_track); }
+
+/* sizeof the structs Python mirrors (symdae/runtime/c_types.py checks them). */
+long sd_layout(int which) {
+    switch (which) {
+        case 0: return (long)sizeof(sd_coeffs);
+        case 1: return (long)sizeof(sd_counts);
+        case 2: return (long)sizeof(sd_fail);
+        case 3: return (long)sizeof(sd_tableau);
+        default: return -1;
+    }
+}
+
+void sd_track_reset(sd_track* tr) { if (tr) tr->since = 0; }
+
+int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterations, const sd_tableau* tab,
+                  const double* V0, const double* W0) {
+    memset(tr, 0, sizeof(*tr));
+    if (kind == SD_SPLIT_CONSTANT) return SD_OK;
+    if (SD_NX > SD_TRACK_NX_MAX || update_every < 1 || !tab || tab->ns > SD_NS_MAX) return SD_FAIL_SPLIT;
+    if (kind == SD_SPLIT_DOMINANT && (rank < 1 || rank > SD_RANK_MAX || iterations < 1 || !V0 || !W0)) return SD_FAIL_SPLIT;
+    tr->kind = kind;
+    tr->update_every = update_every;
+    tr->rank = rank;
+    tr->iterations = iterations;
+    tr->tab = tab;
+    for (int k = 0; k < SD_TRK_NX; ++k) tr->ident[k] = k;
+    if (kind == SD_SPLIT_DOMINANT) {
+        memcpy(tr->V, V0, sizeof(double) * SD_NX * rank);
+        memcpy(tr->W, W0, sizeof(double) * SD_NX * rank);
+    }
+    return SD_OK;
+}
+
+/* J = f_x + f_y dG/dx (row-major) at (t, x, y), dG/dx block by block over the output
+ * phases (direct: substitution; loop: the equilibrated LU of I - g_LL), as
+ * symdae.analysis.structure.output_sensitivity. */
+static int reduced_jacobian(const sd_model* m, sd_track* tr, sd_work* w, double t, const double* x, const double* y) {
+    const int nx = SD_NX, ny = SD_NY;
+    w->arg[0] = &t;
+    w->arg[1] = x;
+    w->arg[2] = y;
+    w->res[0] = tr->fx;
+    w->res[1] = tr->fy;
+    w->res[2] = tr->gx;
+    w->res[3] = tr->gy;
+    if (m->jacobians(w->arg, w->res, w->iw, w->w, 0)) return 1;
+    double* D = tr->dG;     /* column-major ny x nx; rows of later phases are still zero */
+    double* rhs = tr->work; /* column-major n x nx of the current phase */
+    for (int k = 0; k < ny * nx; ++k) D[k] = 0.0;
+    for (int p = 0; p < m->nphase; ++p) {
+        const sd_phase* ph = &m->phases[p];
+        const int n = ph->n;
+        for (int j = 0; j < nx; ++j)
+            for (int a = 0; a < n; ++a) {
+                const int i = ph->idx[a];
+                double acc = tr->gx[i + j * ny];
+                for (int k = 0; k < ny; ++k) acc += tr->gy[i + k * ny] * D[k + j * ny];
+                rhs[a + j * n] = acc;
+            }
+        if (ph->loop) {
+            double* A = w->J;
+            for (int a = 0; a < n; ++a)
+                for (int b = 0; b < n; ++b) A[a + b * n] = (a == b) - tr->gy[ph->idx[a] + ph->idx[b] * ny];
+            if (lu_factor(n, A, w->piv, w->rs, w->cs)) return 1;
+            for (int j = 0; j < nx; ++j) lu_solve(n, A, w->piv, w->rs, w->cs, rhs + j * n);
+        }
+        for (int j = 0; j < nx; ++j)
+            for (int a = 0; a < n; ++a) D[ph->idx[a] + j * ny] = rhs[a + j * n];
+    }
+    for (int i = 0; i < nx; ++i)
+        for (int j = 0; j < nx; ++j) {
+            double acc = tr->fx[i + j * nx];
+            for (int k = 0; k < ny; ++k) acc += tr->fy[i + k * nx] * D[k + j * ny];
+            if (!isfinite(acc)) return 1;
+            tr->J[i * nx + j] = acc;
+        }
+    return 0;
+}
+
+/* Orthonormalise the r columns of the row-major n x r matrix Q (modified Gram-Schmidt).
+ * Returns 1 if a column vanishes. */
+static int orthonormalise(int n, int r, double* Q) {
+    for (int a = 0; a < r; ++a) {
+        for (int b = 0; b < a; ++b) {
+            double d = 0.0;
+            for (int i = 0; i < n; ++i) d += Q[i * r + a] * Q[i * r + b];
+            for (int i = 0; i < n; ++i) Q[i * r + a] -= d * Q[i * r + b];
+        }
+        double nrm = 0.0;
+        for (int i = 0; i < n; ++i) nrm += Q[i * r + a] * Q[i * r + a];
+        nrm = sqrt(nrm);
+        if (!(nrm > 0.0) || !isfinite(nrm)) return 1;
+        for (int i = 0; i < n; ++i) Q[i * r + a] /= nrm;
+    }
+    return 0;
+}
+
+/* Q <- orth(J Q) (transpose: orth(J^T Q)); tmp: n*r doubles. */
+static int power_step(int n, int r, const double* J, int transpose, double* Q, double* tmp) {
+    for (int i = 0; i < n; ++i)
+        for (int a = 0; a < r; ++a) {
+            double acc = 0.0;
+            for (int k = 0; k < n; ++k) acc += (transpose ? J[k * n + i] : J[i * n + k]) * Q[k * r + a];
+            tmp[i * r + a] = acc;
+        }
+    memcpy(Q, tmp, sizeof(double) * n * r);
+    return orthonormalise(n, r, Q);
+}
+
+/* The dominant rank-r part S = V L Wt^T of J (see sd_track), and its coefficient cores. */
+static int update_dominant(sd_track* tr, double h) {
+    const int n = SD_NX, r = tr->rank;
+    double* tmp = tr->work;
+    for (int it = 0; it < tr->iterations; ++it)
+        if (power_step(n, r, tr->J, 0, tr->V, tmp) || power_step(n, r, tr->J, 1, tr->W, tmp)) return 1;
+    /* L = V^T J V and M = W^T V (r x r). */
+    double M[SD_RANK_MAX * SD_RANK_MAX];
+    for (int a = 0; a < r; ++a)
+        for (int b = 0; b < r; ++b) {
+            double l = 0.0, mm = 0.0;
+            for (int i = 0; i < n; ++i) {
+                double jv = 0.0;
+                for (int k = 0; k < n; ++k) jv += tr->J[i * n + k] * tr->V[k * r + b];
+                l += tr->V[i * r + a] * jv;
+                mm += tr->W[i * r + a] * tr->V[i * r + b];
+            }
+            tr->L[a * r + b] = l;
+            M[a * r + b] = mm;
+        }
+    /* Wt = W M^-T, so that Wt^T V = M^-1 W^T V = I. */
+    double Mi[SD_RANK_MAX * SD_RANK_MAX];
+    if (r == 1) {
+        if (!(fabs(M[0]) > 1e-12)) return 1;
+        Mi[0] = 1.0 / M[0];
+    } else {
+        const double det = M[0] * M[3] - M[1] * M[2];
+        if (!(fabs(det) > 1e-12)) return 1;
+        Mi[0] = M[3] / det; Mi[1] = -M[1] / det; Mi[2] = -M[2] / det; Mi[3] = M[0] / det;
+    }
+    for (int i = 0; i < n; ++i)
+        for (int a = 0; a < r; ++a) {
+            double acc = 0.0;
+            for (int b = 0; b < r; ++b) acc += tr->W[i * r + b] * Mi[a * r + b]; /* (M^-T)_{ba} = Mi_{ab} */
+            tr->Wt[i * r + a] = acc;
+        }
+    for (int k = 0; k < r * r; ++k) tr->hL[k] = h * tr->L[k];
+    return sd_phi_coeffs_lowrank(tr->tab, r, tr->hL, tr->sigma, tr->D, tr->work) != SD_PHI_OK;
+}
+
+static int update_split(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, const double* x,
+                        const double* y) {
+    if (reduced_jacobian(m, tr, w, t, x, y)) return 1;
+    tr->updates++;
+    if (tr->kind == SD_SPLIT_DOMINANT) return update_dominant(tr, c->h);
+    memcpy(tr->S, tr->J, sizeof(double) * SD_NX * SD_NX);
+    for (int k = 0; k < SD_NX * SD_NX; ++k) tr->hS[k] = c->h * tr->J[k];
+    return sd_phi_coeffs_dense(tr->tab, SD_NX, tr->hS, tr->coef, tr->work) != SD_PHI_OK;
+}
+
+/* ------------------------------------------------------------------ stage combinations */
+/* out[idx] = E xn + h sum_{j<nj} M_j N_j on one dense block (row-major mb x mb matrices). */
+static void combine_block(const sd_work* w, int mb, const int* idx, const double* E, const double* M0, int nj, double h,
+                          double* restrict out) {
+    const long mm = (long)mb * mb;
+    for (int r = 0; r < mb; ++r) {
+        double acc = 0.0;
+        for (int s = 0; s < mb; ++s) acc += E[r * mb + s] * w->xn[idx[s]];
+        double sum = 0.0;
+        for (int j = 0; j < nj; ++j) {
+            const double* M = M0 + j * mm;
+            for (int s = 0; s < mb; ++s) sum += M[r * mb + s] * w->N[j][idx[s]];
+        }
+        out[idx[r]] = acc + h * sum;
+    }
+}
+
+/* p = Wt^T v (r values). */
+static void project(const sd_track* tr, const double* v, double* p) {
+    const int r = tr->rank;
+    for (int a = 0; a < r; ++a) p[a] = 0.0;
+    for (int i = 0; i < SD_NX; ++i)
+        for (int a = 0; a < r; ++a) p[a] += tr->Wt[i * r + a] * v[i];
+}
+
 /* out = E x + h sum_{j<i} A_ij N_j (stage i), or E_end x + h sum_j B_j N_j (i == ns).
  * All states are first combined with the scalar coefficients of the zero-S group
- * (contiguous, vectorisable); the dense blocks then overwrite their own states. */
-static void combine(const sd_coeffs* c, const sd_work* w, int i, double* restrict out) {
+ * (contiguous, vectorisable); the dense blocks then overwrite their own states, and a
+ * dominant split adds its rank-r correction V (D_E Wt^T x + h sum_j D_j Wt^T N_j). */
+static void combine(const sd_coeffs* c, const sd_track* tr, const sd_work* w, int i, double* restrict out) {
     const int ns = c->ns;
     const double h = c->h;
     const int last = (i == ns);
@@ -173,30 +360,61 @@ static void combine(const sd_coeffs* c, const sd_work* w, int i, double* restric
         const double* restrict Nj = w->N[j];
         for (int q = 0; q < SD_NX; ++q) out[q] += a * Nj[q];
     }
+    if (tr && tr->kind == SD_SPLIT_RELINEARISED) {
+        const long nn = (long)SD_NX * SD_NX;
+        const double* E = tr->coef + SD_TAB_E(ns, i) * nn;
+        const double* M0 = tr->coef + (last ? SD_TAB_B(ns, 0) : SD_TAB_A(ns, i, 0)) * nn;
+        combine_block(w, SD_NX, tr->ident, E, M0, nj, h, out);
+        return;
+    }
     const int* idx = c->blk_idx;
     long off2 = 0;
     for (int b = 0; b < c->nblk; ++b) {
         const int mb = c->blk_size[b];
         const long mm = (long)mb * mb;
         const double* E = c->blk_E + (ns + 1) * off2 + i * mm;
-        for (int r = 0; r < mb; ++r) {
-            double acc = 0.0;
-            for (int s = 0; s < mb; ++s) acc += E[r * mb + s] * w->xn[idx[s]];
-            double sum = 0.0;
-            for (int j = 0; j < nj; ++j) {
-                const double* M = last ? c->blk_B + ns * off2 + j * mm : c->blk_A + (long)ns * ns * off2 + (i * ns + j) * mm;
-                for (int s = 0; s < mb; ++s) sum += M[r * mb + s] * w->N[j][idx[s]];
-            }
-            out[idx[r]] = acc + h * sum;
-        }
+        const double* M0 = last ? c->blk_B + ns * off2 : c->blk_A + (long)ns * ns * off2 + (long)i * ns * mm;
+        combine_block(w, mb, idx, E, M0, nj, h, out);
         idx += mb;
         off2 += mm;
     }
+    if (tr && tr->kind == SD_SPLIT_DOMINANT) {
+        const int r = tr->rank;
+        const long rr = (long)r * r;
+        double p[SD_RANK_MAX] = {0.0};
+        const double* DE = tr->D + SD_TAB_E(ns, i) * rr;
+        for (int a = 0; a < r; ++a)
+            for (int b = 0; b < r; ++b) p[a] += DE[a * r + b] * w->proj[ns][b];
+        for (int j = 0; j < nj; ++j) {
+            const double* Dj = tr->D + (last ? SD_TAB_B(ns, j) : SD_TAB_A(ns, i, j)) * rr;
+            for (int a = 0; a < r; ++a)
+                for (int b = 0; b < r; ++b) p[a] += h * Dj[a * r + b] * w->proj[j][b];
+        }
+        for (int q = 0; q < SD_NX; ++q)
+            for (int a = 0; a < r; ++a) out[q] += tr->V[q * r + a] * p[a];
+    }
 }
 
-/* N_i = f(t, X, Y) - S X (S is zero outside the dense blocks). */
-static void stage_derivative(const sd_coeffs* c, sd_work* w, int i) {
+/* N_i = f(t, X, Y) - S X (S: the constant blocks, the relinearised J, or V L Wt^T). */
+static void stage_derivative(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i) {
     for (int k = 0; k < SD_NX; ++k) w->N[i][k] = w->fx[k];
+    if (tr && tr->kind == SD_SPLIT_RELINEARISED) {
+        for (int r = 0; r < SD_NX; ++r) {
+            double acc = 0.0;
+            for (int s = 0; s < SD_NX; ++s) acc += tr->S[r * SD_NX + s] * w->X[s];
+            w->N[i][r] -= acc;
+        }
+    } else if (tr && tr->kind == SD_SPLIT_DOMINANT) {
+        const int r = tr->rank;
+        double px[SD_RANK_MAX], q[SD_RANK_MAX] = {0.0};
+        project(tr, w->X, px);
+        for (int a = 0; a < r; ++a)
+            for (int b = 0; b < r; ++b) q[a] += tr->L[a * r + b] * px[b];
+        for (int k = 0; k < SD_NX; ++k)
+            for (int a = 0; a < r; ++a) w->N[i][k] -= tr->V[k * r + a] * q[a];
+        project(tr, w->N[i], w->proj[i]);
+        return;
+    }
     const int* idx = c->blk_idx;
     const double* S = c->blk_S;
     for (int b = 0; b < c->nblk; ++b) {
@@ -211,26 +429,32 @@ static void stage_derivative(const sd_coeffs* c, sd_work* w, int i) {
     }
 }
 
-int sd_step(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, double* x, double* y,
+int sd_step(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, double* x, double* y,
             long step, sd_counts* cnt, sd_fail* fail) {
     const int ns = c->ns;
     const double h = c->h;
+    if (tr && tr->kind != SD_SPLIT_CONSTANT) {
+        if (tr->since % tr->update_every == 0 && update_split(m, c, tr, w, t, x, y))
+            return fail_at(fail, SD_FAIL_SPLIT, step, t, 0, 0, x[0]);
+        tr->since++;
+    }
     memcpy(w->xn, x, sizeof(double) * SD_NX);
     memcpy(w->Y, y, sizeof(double) * (SD_NY ? SD_NY : 1));
+    if (tr && tr->kind == SD_SPLIT_DOMINANT) project(tr, w->xn, w->proj[ns]);
     for (int i = 0; i < ns; ++i) {
         const double ti = t + c->c[i] * h;
         if (i == 0 && c->c[0] == 0.0) {
             memcpy(w->X, w->xn, sizeof(double) * SD_NX);
         } else {
-            combine(c, w, i, w->X);
+            combine(c, tr, w, i, w->X);
             int rc = sd_solve_outputs(m, c, w, ti, w->X, w->Y, 0, step, cnt, fail);
             if (rc) return rc;
         }
         call(m->f, w, ti, w->X, w->Y, w->fx, 0);
         cnt->f++;
-        stage_derivative(c, w, i);
+        stage_derivative(c, tr, w, i);
     }
-    combine(c, w, ns, x);
+    combine(c, tr, w, ns, x);
     int worst = 0;
     double xmax = 0.0;
     for (int k = 0; k < SD_NX; ++k) {
@@ -251,10 +475,11 @@ int sd_step(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, double*
     return SD_OK;
 }
 
-int sd_run(const sd_model* m, const sd_coeffs* c, double t0, const double* x0, const double* y0,
+int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const double* x0, const double* y0,
            long nsteps, long every, double* t_out, double* x_out, double* y_out,
            sd_counts* cnt, sd_fail* fail, sd_progress progress) {
     sd_work w;
+    sd_track_reset(tr);
     double x[SD_NX], y[SD_NY + 1];
     memcpy(x, x0, sizeof(double) * SD_NX);
     if (SD_NY) memcpy(y, y0, sizeof(double) * SD_NY);
@@ -266,7 +491,7 @@ int sd_run(const sd_model* m, const sd_coeffs* c, double t0, const double* x0, c
     const long report = nsteps / 200 > 1 ? nsteps / 200 : 1;
     for (long n = 0; n < nsteps; ++n) {
         const double t = t0 + (double)n * c->h;
-        int rc = sd_step(m, c, &w, t, x, y, n + 1, cnt, fail);
+        int rc = sd_step(m, c, tr, &w, t, x, y, n + 1, cnt, fail);
         if (rc) return rc;
         if ((n + 1) % every == 0 || n + 1 == nsteps) {
             t_out[slot] = t0 + (double)(n + 1) * c->h;

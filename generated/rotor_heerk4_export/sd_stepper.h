@@ -16,15 +16,31 @@
 #define SD_STEPPER_H
 
 #include "sd_model.h"
+#include "sd_phi.h"
 
 #ifndef SD_NS_MAX
 #define SD_NS_MAX 8
 #endif
+/* Largest rank of a dominant split, and the largest n_x for which state-following splits
+ * are compiled in (their dense n x n buffers live in sd_track). */
+#define SD_RANK_MAX 2
+#ifndef SD_TRACK_NX_MAX
+#define SD_TRACK_NX_MAX 64
+#endif
+#define SD_TRK_NX (SD_NX <= SD_TRACK_NX_MAX ? SD_NX : 1)
+#define SD_TRK_NN (SD_TRK_NX * SD_TRK_NX)
+#define SD_NENTRY_MAX SD_TAB_NENTRY(SD_NS_MAX)
 
 #define SD_OK 0
 #define SD_FAIL_DIVERGED 1
 #define SD_FAIL_NEWTON 2
 #define SD_FAIL_SINGULAR 3
+#define SD_FAIL_SPLIT 4      /* a state-following split could not be updated */
+
+/* Split kinds (symdae.splits.SplitKind). */
+#define SD_SPLIT_CONSTANT 0
+#define SD_SPLIT_RELINEARISED 1
+#define SD_SPLIT_DOMINANT 2
 
 typedef int (*sd_fn)(const double** arg, double** res, int* iw, double* w, int mem);
 
@@ -42,6 +58,7 @@ typedef struct {
 typedef struct {
     int nx, ny, nphase;
     sd_fn f;                 /* full right-hand side f(t, x, y) */
+    sd_fn jacobians;         /* (f_x, f_y, g_x, g_y) dense column-major, for splits that follow the solution */
     const sd_phase* phases;
     const char* const* x_names;
     const char* const* y_names;
@@ -84,6 +101,7 @@ typedef struct {
 typedef struct {
     double xn[SD_NX], X[SD_NX], fx[SD_NX];
     double N[SD_NS_MAX][SD_NX];
+    double proj[SD_NS_MAX + 1][SD_RANK_MAX];  /* Wt^T N_j, and Wt^T x_n in row ns (dominant split) */
     double Y[SD_NY + 1], gbuf[SD_NY + 1], r[SD_NY + 1];
     double J[SD_NY * SD_NY + 1];
     double rs[SD_NY + 1], cs[SD_NY + 1];   /* row/column scaling of the loop matrix */
@@ -94,6 +112,48 @@ typedef struct {
     double w[SD_SZ_W + 1];
 } sd_work;
 
+/* A split that follows the solution (Hochbruck, Ostermann & Schweitzer, SIAM J. Numer.
+ * Anal. 47 (2009): each step is an exponential RK step with a constant S, here
+ * S_n computed from the reduced Jacobian J = f_x + f_y dG/dx at (t_n, x_n, y_n) at the
+ * start of every update_every-th step):
+ *   relinearised: S_n = J; the coefficients of the one dense block of all states are
+ *                 recomputed by sd_phi_coeffs_dense;
+ *   dominant:     S_n = V L Wt^T, the rank-r part of J on its dominant invariant subspace
+ *                 (V right basis, orthonormal; Wt^T V = I), tracked by `iterations`
+ *                 steps of subspace iteration on J and J^T from the previous bases; the
+ *                 r x r coefficient cores by sd_phi_coeffs_lowrank, applied in O(n r).
+ * The state persists across sd_step calls (and sd_run segments); sd_track_reset starts
+ * the update count again. */
+typedef struct {
+    int kind;                 /* SD_SPLIT_* */
+    int update_every;
+    int rank;
+    int iterations;
+    const sd_tableau* tab;    /* the method's coefficient terms */
+    long since;               /* steps since the last update */
+    long updates;             /* number of updates */
+    double V[SD_TRK_NX * SD_RANK_MAX], W[SD_TRK_NX * SD_RANK_MAX], Wt[SD_TRK_NX * SD_RANK_MAX];
+    double L[SD_RANK_MAX * SD_RANK_MAX], hL[SD_RANK_MAX * SD_RANK_MAX];
+    double sigma[SD_NENTRY_MAX], D[SD_NENTRY_MAX * SD_RANK_MAX * SD_RANK_MAX];
+    double J[SD_TRK_NN], S[SD_TRK_NN], hS[SD_TRK_NN];
+    double coef[SD_NENTRY_MAX * SD_TRK_NN];
+    int ident[SD_TRK_NX];
+    double fx[SD_TRK_NN], fy[SD_TRK_NX * SD_NY + 1], gx[SD_NY * SD_TRK_NX + 1], gy[SD_NY * SD_NY + 1];
+    double dG[SD_NY * SD_TRK_NX + 1];
+    double work[(long)16 * (SD_PHI_PMAX + 1) * SD_TRK_NN + SD_PHI_WORK(SD_TRK_NX) + 1];
+} sd_track;
+
+/* Set up a tracking split: kind, update interval, rank, subspace iterations, method terms,
+ * and the initial bases (row-major nx x rank; dominant only, may be NULL otherwise).
+ * Returns SD_OK, or SD_FAIL_SPLIT if the model is too large or the arguments invalid. */
+int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterations, const sd_tableau* tab,
+                  const double* V0, const double* W0);
+/* The next step updates S again (used at the start of a run segment). */
+void sd_track_reset(sd_track* tr);
+long sd_track_size(void);
+/* sizeof(sd_coeffs), sizeof(sd_counts), sizeof(sd_fail), sizeof(sd_tableau) for which = 0..3. */
+long sd_layout(int which);
+
 typedef void (*sd_progress)(long done, long total);
 
 /* Solve y = g(t, x, y) phase by phase; `refresh` re-evaluates the Jacobian each
@@ -101,12 +161,12 @@ typedef void (*sd_progress)(long done, long total);
 int sd_solve_outputs(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, const double* x,
                      double* y, int refresh, long step, sd_counts* cnt, sd_fail* fail);
 
-/* One step from (t, x, y) to (t + h, x, y) in place. */
-int sd_step(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, double* x, double* y,
+/* One step from (t, x, y) to (t + h, x, y) in place; tr: NULL for a constant split. */
+int sd_step(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, double* x, double* y,
             long step, sd_counts* cnt, sd_fail* fail);
 
 /* Whole run: stores grid points 0, every, 2 every, ..., and nsteps. */
-int sd_run(const sd_model* m, const sd_coeffs* c, double t0, const double* x0, const double* y0,
+int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const double* x0, const double* y0,
            long nsteps, long every, double* t_out, double* x_out, double* y_out,
            sd_counts* cnt, sd_fail* fail, sd_progress progress);
 

@@ -39,9 +39,10 @@ Strategies (issue 5; thesis Section 3.4):
 
 from __future__ import annotations
 
+import enum
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -55,26 +56,65 @@ from symdae.model.system import System
 log = logging.getLogger(__name__)
 
 
+class SplitKind(enum.IntEnum):
+    """How ``S`` behaves during a run (the values are ``SD_SPLIT_*`` of sd_stepper.h)."""
+
+    CONSTANT = 0
+    RELINEARISED = 1
+    DOMINANT = 2
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """How a state-following split updates ``S`` inside the time loop (see sd_stepper.h).
+
+    Attributes
+    ----------
+    kind
+        :attr:`SplitKind.RELINEARISED` (``S_n = J(t_n, x_n)``) or
+        :attr:`SplitKind.DOMINANT` (``S_n = V L W~^T``, the rank-``rank`` part of ``J`` on
+        its dominant invariant subspace).
+    update_every
+        Steps between updates (1: every step).
+    rank, iterations
+        Dominant split: the rank and the subspace iterations on ``J`` and ``J^T`` per update.
+    V0, W0
+        Dominant split: orthonormal right and left bases of the dominant invariant subspace
+        of ``J(t0, x0)`` (``n_x x rank``), the start of the tracking.
+    """
+
+    kind: SplitKind
+    update_every: int = 1
+    rank: int = 0
+    iterations: int = 0
+    V0: np.ndarray | None = field(default=None, repr=False)
+    W0: np.ndarray | None = field(default=None, repr=False)
+
+
 @dataclass(frozen=True)
 class Split:
-    """A constant linear part ``S`` (immutable).
+    """A linear part ``S``: constant, or following the solution (immutable).
 
     Attributes
     ----------
     name
         Strategy that produced it (``declared``, ``none``, ...).
     S
-        ``n_x x n_x`` matrix.
+        ``n_x x n_x`` matrix: the constant ``S``, or for a state-following split its value
+        at ``(t0, x0)`` (used by the analysis and reports).
     reason
         One sentence on how it was found (shown in reports).
     h_max
         Predicted largest stable step of the method it was chosen for (``auto``), else None.
+    tracking
+        None for a constant split, else how ``S`` is updated during the run.
     """
 
     name: str
     S: np.ndarray
     reason: str = ""
     h_max: float | None = None
+    tracking: Tracking | None = None
 
     def __post_init__(self) -> None:
         S = np.asarray(self.S, dtype=float)
@@ -86,12 +126,18 @@ class Split:
         object.__setattr__(self, "S", S)
 
     @property
-    def is_zero(self) -> bool:
-        return not np.any(self.S)
+    def kind(self) -> SplitKind:
+        return SplitKind.CONSTANT if self.tracking is None else self.tracking.kind
+
+    @property
+    def constant_S(self) -> np.ndarray:
+        """The part of ``S`` that is fixed for the whole run (zero for a state-following split)."""
+        return self.S if self.tracking is None else np.zeros_like(self.S)
 
     def blocks(self) -> tuple[np.ndarray, ...]:
-        """Index sets of the diagonal blocks of ``S`` (connected components of its pattern)."""
-        pattern = csr_matrix((self.S != 0) | (self.S.T != 0))
+        """Index sets of the diagonal blocks of the constant ``S`` (connected components of its pattern)."""
+        S = self.constant_S
+        pattern = csr_matrix((S != 0) | (S.T != 0))
         k, labels = connected_components(pattern, directed=False)
         return tuple(np.flatnonzero(labels == c) for c in range(k))
 
@@ -255,6 +301,128 @@ def split_full(system: System, t: float | None = None, x: np.ndarray | None = No
     return Split("full", reduced_jacobian_at(system, t, x), "the whole reduced Jacobian J = dF/dx at (t0, x0)")
 
 
+# ---------------------------------------------------------------------------------- state-following
+#: A dominant part of rank r needs |lambda_r| >= DOMINANT_GAP |lambda_{r+1}| (eigenvalues of
+#: J by decreasing modulus): the subspace iteration then converges by that factor per step.
+DOMINANT_GAP = 4.0
+#: Subspace iterations per update of a dominant split (from the previous step's bases).
+DOMINANT_ITERATIONS = 2
+#: Largest rank of a dominant split (``SD_RANK_MAX`` of sd_stepper.h).
+RANK_MAX = 2
+
+
+def dominant_rank(J: np.ndarray) -> int:
+    """Smallest rank ``r <= RANK_MAX`` with a spectral gap ``|lambda_r| >= DOMINANT_GAP |lambda_{r+1}|``
+    that keeps conjugate pairs together.
+
+    Raises
+    ------
+    SplitError
+        If no such rank exists (use the ``relinearised`` split then).
+    """
+    lam = np.linalg.eigvals(J)
+    mod = np.sort(np.abs(lam))[::-1]
+    for r in range(1, min(RANK_MAX, len(mod) - 1) + 1):
+        pair_cut = abs(mod[r - 1] - mod[r]) <= 1e-10 * mod[r - 1]
+        if not pair_cut and mod[r - 1] > 0 and mod[r - 1] >= DOMINANT_GAP * mod[r]:
+            return r
+    raise SplitError(
+        f"no dominant part of rank <= {RANK_MAX}: the largest eigenvalue moduli of J are "
+        f"{', '.join(f'{m:.3g}' for m in mod[:RANK_MAX + 1])} (no gap of {DOMINANT_GAP:g}); use --split relinearised"
+    )
+
+
+def _real_basis(vecs: np.ndarray) -> np.ndarray:
+    """Orthonormal real basis of the span of (conjugate-closed) complex eigenvectors."""
+    cols = []
+    for v in vecs.T:
+        cols.append(v.real)
+        if np.any(v.imag):
+            cols.append(v.imag)
+    Q, _ = np.linalg.qr(np.column_stack(cols))
+    return Q[:, : vecs.shape[1]]
+
+
+def dominant_subspace(J: np.ndarray, rank: int) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal right and left bases ``(V, W)`` of the dominant invariant subspace of ``J``."""
+    lam, R = np.linalg.eig(J)
+    mu, Lv = np.linalg.eig(J.T)
+    V = _real_basis(R[:, np.argsort(-np.abs(lam), kind="stable")[:rank]])
+    W = _real_basis(Lv[:, np.argsort(-np.abs(mu), kind="stable")[:rank]])
+    return V, W
+
+
+def _orthonormalise(Q: np.ndarray) -> np.ndarray:
+    """Modified Gram-Schmidt on the columns (the same operations as sd_stepper.c)."""
+    Q = Q.copy()
+    for a in range(Q.shape[1]):
+        for b in range(a):
+            Q[:, a] -= (Q[:, a] @ Q[:, b]) * Q[:, b]
+        nrm = np.sqrt(Q[:, a] @ Q[:, a])
+        if not (nrm > 0.0 and np.isfinite(nrm)):
+            raise SplitError("dominant split: the tracked subspace degenerated (a basis vector vanished)")
+        Q[:, a] /= nrm
+    return Q
+
+
+def track_dominant(J: np.ndarray, V: np.ndarray, W: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One update of a dominant split (the algorithm of ``update_dominant`` in sd_stepper.c).
+
+    ``iterations`` steps of subspace iteration ``V <- orth(J V)``, ``W <- orth(J^T W)``
+    from the previous bases, then ``L = V^T J V``, ``W~ = W (W^T V)^{-T}`` and
+    ``S = V L W~^T``, the rank-r part of ``J`` on its dominant invariant subspace
+    (``S V = V L``; ``S = J P`` with ``P = V W~^T`` the spectral projector once the
+    iteration has converged).
+
+    Returns
+    -------
+    (S, V, W)
+        The new ``S`` and bases.
+    """
+    for _ in range(iterations):
+        V = _orthonormalise(J @ V)
+        W = _orthonormalise(J.T @ W)
+    L = V.T @ J @ V
+    M = W.T @ V
+    if abs(np.linalg.det(M)) <= 1e-12:
+        raise SplitError("dominant split: the left and right dominant subspaces became orthogonal")
+    Wt = W @ np.linalg.inv(M).T
+    return V @ L @ Wt.T, V, W
+
+
+def split_relinearised(system: System, t: float | None = None, x: np.ndarray | None = None, update_every: int = 1,
+                       **_options: object) -> Split:
+    """``S_n = J(t_n, x_n)``, the reduced Jacobian recomputed every ``update_every`` steps."""
+    J = reduced_jacobian_at(system, t, x)
+    return Split("relinearised", J, f"the reduced Jacobian J(t_n, x_n), recomputed every {update_every} step(s)",
+                 tracking=Tracking(SplitKind.RELINEARISED, update_every=_positive_int(update_every, "update_every")))
+
+
+def split_dominant(system: System, t: float | None = None, x: np.ndarray | None = None, update_every: int = 1,
+                   rank: int | None = None, **_options: object) -> Split:
+    """``S_n``: the rank-r part of ``J(t_n, x_n)`` on its dominant invariant subspace, tracked."""
+    J = reduced_jacobian_at(system, t, x)
+    r = dominant_rank(J) if rank is None else _positive_int(rank, "rank")
+    if r > RANK_MAX:
+        raise SplitError(f"dominant split: rank {r} is above the largest supported rank {RANK_MAX}; use --split relinearised")
+    V, W = dominant_subspace(J, r)
+    S, _, _ = track_dominant(J, V, W, 0)
+    lam = np.sort(np.abs(np.linalg.eigvals(J)))[::-1]
+    return Split(
+        "dominant", S,
+        f"the rank-{r} part of J(t_n, x_n) on its dominant invariant subspace (|lambda| = {lam[0]:.4g}, next "
+        f"{lam[r]:.3g}), tracked every {update_every} step(s)",
+        tracking=Tracking(SplitKind.DOMINANT, update_every=_positive_int(update_every, "update_every"), rank=r,
+                          iterations=DOMINANT_ITERATIONS, V0=V, W0=W),
+    )
+
+
+def _positive_int(v: object, what: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or int(v) < 1:
+        raise SplitError(f"split option {what} must be a positive integer, got {v!r}")
+    return int(v)
+
+
 def split_auto(system: System, method: str = "heerk4", **options: object) -> Split:
     """The candidate with the largest predicted stable step (see :mod:`symdae.analysis.report`)."""
     from symdae.analysis.report import analyze
@@ -272,6 +440,8 @@ STRATEGIES: Mapping[str, Callable[..., Split]] = {
     "column": split_column,
     "block": split_block,
     "full": split_full,
+    "relinearised": split_relinearised,
+    "dominant": split_dominant,
     "auto": split_auto,
 }
 

@@ -20,7 +20,7 @@ from symdae.model.system import System
 
 #: CasADi code generation options (see the REFERENCES: casadi_int, with_header, ...).
 CASADI_OPTIONS = {"casadi_int": "int", "casadi_real": "double", "with_header": False, "verbose": False}
-STEPPER_FILES = ("sd_stepper.c", "sd_stepper.h")
+STEPPER_FILES = ("sd_stepper.c", "sd_stepper.h", "sd_phi.c", "sd_phi.h")
 SIM_FILES = ("sd_sim.c", "sd_sim.h")
 
 
@@ -105,7 +105,7 @@ const char* const sd_y_names[] = {{
     {ys}
 }};
 
-const sd_model sd_the_model = {{{system.n_x}, {system.n_y}, {len(fns.phases)}, {fns.f.name()}, sd_phases, sd_x_names, sd_y_names}};
+const sd_model sd_the_model = {{{system.n_x}, {system.n_y}, {len(fns.phases)}, {fns.f.name()}, {fns.jacobians.name()}, sd_phases, sd_x_names, sd_y_names}};
 """
     return {f"{name}_model.c": model_c, "sd_model.h": header, f"{name}_table.c": table}
 

@@ -16,6 +16,7 @@ import casadi as ca
 from symdae import __version__
 from symdae.codegen.emit import SIM_FILES, baked_source, model_sources, stepper_sources
 from symdae.codegen.functions import model_functions
+from symdae.errors import SplitError
 from symdae.runtime.compiled import plan_coefficients
 from symdae.runtime.plan import Plan
 
@@ -91,7 +92,16 @@ lives in the `sd_sim` struct). States (index: name): {states}. Outputs: {outputs
 
 
 def export_bundle(plan: Plan, t_end: float = 10.0) -> dict[str, str]:
-    """All files of the deployment bundle for a plan (method, step and split baked)."""
+    """All files of the deployment bundle for a plan (method, step and split baked).
+
+    Raises
+    ------
+    SplitError
+        For a split that follows the solution (the bundle bakes a constant ``S``).
+    """
+    if plan.split.tracking is not None:
+        raise SplitError(f"export: split '{plan.split.name}' follows the solution; the deployment bundle bakes a "
+                         "constant S: export with --split declared, full, block, column or structural")
     system = plan.system
     name = system.name
     prog = f"{name}_sim"

@@ -9,6 +9,9 @@ Names say what they compute (acados habit): for a model ``rotor``
   ``rotor_res<k>(t, x, y) -> g_L`` and ``rotor_jac<k>(t, x, y) -> (g_L, dg_L/dy_L)``
   (dense).  CasADi prunes each to the expressions it needs, so a direct phase of two
   trivial outputs costs a handful of instructions instead of a full ``g``;
+* ``rotor_jacobians(t, x, y) -> (f_x, f_y, g_x, g_y)`` (dense): the partial Jacobians
+  from which the stepper forms the reduced Jacobian ``J = f_x + f_y dG/dx`` when a split
+  follows the solution (:mod:`symdae.splits`);
 * for a loop that is affine in its own outputs, also ``rotor_sol<k>(t, x, y) -> y_L``:
   the Newton step ``y_L - (I - dg_L/dy_L)^{-1} (y_L - g_L)``, which is exact for such a
   loop, as one generated expression (CasADi's symbolic solve).  On the rotor it costs
@@ -44,10 +47,11 @@ class ModelFunctions:
     """Everything that is code-generated for one system."""
 
     f: ca.Function
+    jacobians: ca.Function
     phases: tuple[PhaseFunctions, ...]
 
     def all(self) -> tuple[ca.Function, ...]:
-        out = [self.f]
+        out = [self.f, self.jacobians]
         for ph in self.phases:
             out.append(ph.eval)
             if ph.jac is not None:
@@ -76,6 +80,9 @@ def model_functions(system: System, structure: Structure) -> ModelFunctions:
     name = system.name
     f = _smaller(f"{name}_f", args, [system.numeric(system.f_sym)], io, ["f"])
     g = system.numeric(system.g_sym)
+    fx = system.numeric(system.f_sym)
+    jacobians = _smaller(f"{name}_jacobians", args, [ca.jacobian(e, v) for e in (fx, g) for v in (x, y)], io,
+                         ["f_x", "f_y", "g_x", "g_y"])
     phases = []
     for k, blk in enumerate(structure.blocks):
         idx = list(blk.indices)
@@ -93,4 +100,4 @@ def model_functions(system: System, structure: Structure) -> ModelFunctions:
         else:
             out = _smaller(f"{name}_out{k}", args, [gk], io, ["y_k"])
             phases.append(PhaseFunctions(False, False, blk.indices, out, None))
-    return ModelFunctions(f=f, phases=tuple(phases))
+    return ModelFunctions(f=f, jacobians=jacobians, phases=tuple(phases))

@@ -20,59 +20,39 @@ import numpy as np
 from symdae.codegen.build import Build, build_library
 from symdae.codegen.emit import CoefficientData, coefficient_data
 from symdae.errors import FailureInfo, SolverError
+from symdae.runtime.c_types import D, Coeffs, Counts, Fail, Tableau, TableauStruct, TRACK_NX_MAX, check_layout, dptr, iptr
+from symdae.runtime.coeff_table import pack_method
 from symdae.runtime.plan import Plan, RawResult, Segment, solver_error
 
 log = logging.getLogger(__name__)
 
-_D = C.POINTER(C.c_double)
-_I = C.POINTER(C.c_int)
+_KINDS = {1: "divergence", 2: "newton", 3: "singular", 4: "split"}
 _PROGRESS = C.CFUNCTYPE(None, C.c_long, C.c_long)
-
-
-class _Coeffs(C.Structure):
-    _fields_ = [
-        ("ns", C.c_int), ("h", C.c_double), ("c", _D),
-        ("nzero", C.c_int), ("zero_idx", _I), ("az", _D), ("bz", _D),
-        ("nblk", C.c_int), ("blk_size", _I), ("blk_idx", _I),
-        ("blk_S", _D), ("blk_E", _D), ("blk_A", _D), ("blk_B", _D),
-        ("newton_tol", C.c_double), ("newton_max", C.c_int), ("blowup", C.c_double), ("blowup_y", C.c_double),
-    ]
-
-
-class _Counts(C.Structure):
-    _fields_ = [("newton", C.c_long), ("jac", C.c_long), ("f", C.c_long), ("g", C.c_long)]
-
-
-class _Fail(C.Structure):
-    _fields_ = [("kind", C.c_int), ("step", C.c_long), ("time", C.c_double), ("is_output", C.c_int), ("index", C.c_int), ("value", C.c_double)]
-
-
-_KINDS = {1: "divergence", 2: "newton", 3: "singular"}
 
 
 @lru_cache(maxsize=32)
 def _load(library: Path) -> C.CDLL:
     lib = C.CDLL(str(library))
     lib.sd_run.restype = C.c_int
-    lib.sd_run.argtypes = [C.c_void_p, C.POINTER(_Coeffs), C.c_double, _D, _D, C.c_long, C.c_long, _D, _D, _D,
-                           C.POINTER(_Counts), C.POINTER(_Fail), _PROGRESS]
+    lib.sd_run.argtypes = [C.c_void_p, C.POINTER(Coeffs), C.c_void_p, C.c_double, D, D, C.c_long, C.c_long, D, D, D,
+                           C.POINTER(Counts), C.POINTER(Fail), _PROGRESS]
+    lib.sd_track_size.restype = C.c_long
+    lib.sd_track_init.restype = C.c_int
+    lib.sd_track_init.argtypes = [C.c_void_p, C.c_int, C.c_int, C.c_int, C.c_int, C.POINTER(Tableau), D, D]
+    check_layout(lib)
     return lib
 
 
-def _ptr(a: np.ndarray, kind: type) -> C._Pointer:
-    return a.ctypes.data_as(C.POINTER(kind))
-
-
-def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[_Coeffs, list[np.ndarray]]:
+def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[Coeffs, list[np.ndarray]]:
     keep = [np.ascontiguousarray(a) for a in (data.c, data.zero_idx, data.az, data.bz, data.blk_size, data.blk_idx, data.blk_S, data.blk_E, data.blk_A, data.blk_B)]
     # Empty arrays still need a valid pointer.
     keep = [a if a.size else np.zeros(1, dtype=a.dtype) for a in keep]
     c, zi, az, bz, bs, bi, bS, bE, bA, bB = keep
-    st = _Coeffs(
-        data.ns, data.h, _ptr(c, C.c_double),
-        len(data.zero_idx), _ptr(zi, C.c_int), _ptr(az, C.c_double), _ptr(bz, C.c_double),
-        len(data.blk_size), _ptr(bs, C.c_int), _ptr(bi, C.c_int),
-        _ptr(bS, C.c_double), _ptr(bE, C.c_double), _ptr(bA, C.c_double), _ptr(bB, C.c_double),
+    st = Coeffs(
+        data.ns, data.h, dptr(c),
+        len(data.zero_idx), iptr(zi), dptr(az), dptr(bz),
+        len(data.blk_size), iptr(bs), iptr(bi),
+        dptr(bS), dptr(bE), dptr(bA), dptr(bB),
         plan.newton_tol, plan.newton_max_iter, plan.blowup, plan.blowup_y,
     )
     return st, keep
@@ -81,7 +61,7 @@ def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[_Coeffs, list[np.n
 def plan_coefficients(plan: Plan, segment: Segment | None = None) -> CoefficientData:
     """The coefficients of a segment (default: the first, step ``plan.h``) in the C block layout."""
     seg = plan.segments[0] if segment is None else segment
-    return coefficient_data(plan.method.c, seg.h, np.asarray(plan.split.S), plan.split.blocks(), seg.coefficients)
+    return coefficient_data(plan.method.c, seg.h, plan.split.constant_S, plan.split.blocks(), seg.coefficients)
 
 
 def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # noqa: ANN001
@@ -99,7 +79,8 @@ def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # 
     ny = max(sys_.n_y, 1)
     x = np.ascontiguousarray(plan.x0, dtype=float)
     y = np.ascontiguousarray(plan.y0 if sys_.n_y else np.zeros(1), dtype=float)
-    counts, fail = _Counts(), _Fail()
+    counts, fail = Counts(), Fail()
+    track = _Track(lib, plan)
     total = plan.n_steps
     steps, xs, ys = [np.array([0])], [x[None, :]], [y[None, :]]
     wall, first, t_start = 0.0, 0, plan.t0
@@ -110,9 +91,8 @@ def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # 
         t_out, x_out, y_out = np.empty(rows), np.empty((rows, sys_.n_x)), np.empty((rows, ny))
         cb = _PROGRESS(lambda done, _n, off=first: progress(off + done, total)) if progress is not None else _PROGRESS()
         start = time.perf_counter()
-        rc = lib.sd_run(C.addressof(model), C.byref(coeffs), t_start, _ptr(x, C.c_double), _ptr(y, C.c_double),
-                        seg.n_steps, plan.every, _ptr(t_out, C.c_double), _ptr(x_out, C.c_double), _ptr(y_out, C.c_double),
-                        C.byref(counts), C.byref(fail), cb)
+        rc = lib.sd_run(C.addressof(model), C.byref(coeffs), track.pointer, t_start, dptr(x), dptr(y),
+                        seg.n_steps, plan.every, dptr(t_out), dptr(x_out), dptr(y_out), C.byref(counts), C.byref(fail), cb)
         wall += time.perf_counter() - start
         del keep_alive
         if rc != 0:
@@ -129,7 +109,31 @@ def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # 
     return RawResult(plan.times, x_all, y_all[:, : sys_.n_y], counts.newton, counts.jac, counts.f, counts.g, wall)
 
 
-def _solver_error(plan: Plan, fail: _Fail) -> SolverError:
+class _Track:
+    """The ``sd_track`` of a state-following split (C memory owned here; NULL for a constant split)."""
+
+    def __init__(self, lib: C.CDLL, plan: Plan) -> None:
+        tr = plan.split.tracking
+        self.buffer = None
+        self.pointer = None
+        if tr is None:
+            return
+        self.tableau = TableauStruct(pack_method(plan.method))
+        self.buffer = (C.c_char * lib.sd_track_size())()
+        n = plan.system.n_x
+        self._bases = [np.ascontiguousarray(b if b is not None else np.zeros((n, 1)), dtype=float) for b in (tr.V0, tr.W0)]
+        V0, W0 = self._bases
+        rc = lib.sd_track_init(self.buffer, int(tr.kind), tr.update_every, tr.rank, tr.iterations,
+                               C.byref(self.tableau.struct), dptr(V0), dptr(W0))
+        if rc:
+            raise SolverError(
+                f"split '{plan.split.name}' cannot run in the compiled stepper: state-following splits need "
+                f"n_x <= {TRACK_NX_MAX} (the model has {n}), a rank of at most 2 and at most 8 stages"
+            )
+        self.pointer = C.cast(self.buffer, C.c_void_p)
+
+
+def _solver_error(plan: Plan, fail: Fail) -> SolverError:
     names = plan.system.y_names if fail.is_output else plan.system.x_names
     kind = _KINDS.get(fail.kind, "unknown")
     info = FailureInfo(kind=kind, step=int(fail.step), time=float(fail.time), variable=names[fail.index], value=float(fail.value))

@@ -19,6 +19,9 @@ import numpy as np
 from symdae.codegen.build import compile_shared
 from symdae.codegen.emit import stepper_sources
 from symdae.errors import SolverError
+from symdae.runtime.c_types import D, Tableau, TableauStruct
+from symdae.runtime.c_types import dptr as _dp
+from symdae.runtime.c_types import iptr as _ip
 from symdae.runtime.coeff_table import TableauData
 
 PHI_FILES = ("sd_phi.c", "sd_phi.h")
@@ -30,20 +33,7 @@ WORK_MATRICES = 5
 #: Unit roundoff of IEEE double, the target of the truncation bound.
 UNIT_ROUNDOFF = 2.0**-53
 
-_D = C.POINTER(C.c_double)
-_I = C.POINTER(C.c_int)
-
-
-class _Tableau(C.Structure):
-    _fields_ = [("ns", C.c_int), ("nc", C.c_int), ("pmax", C.c_int), ("c", _D), ("start", _I), ("w", _D), ("k", _I), ("ic", _I)]
-
-
-def _dp(a: np.ndarray) -> C._Pointer:
-    return a.ctypes.data_as(_D)
-
-
-def _ip(a: np.ndarray) -> C._Pointer:
-    return a.ctypes.data_as(_I)
+_D = D
 
 
 def taylor_bound(theta: float, d: int, p: int) -> float:
@@ -98,8 +88,8 @@ class PhiKernel:
         lib.sd_phi_table.argtypes = [C.c_int, C.c_int, _D, C.c_int, _D, _D, _D]
         lib.sd_phi_scalar.argtypes = [C.c_int, C.c_double, _D]
         lib.sd_phi_2x2.argtypes = [C.c_int, _D, _D]
-        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D]
-        lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D, _D]
+        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(Tableau), C.c_int, _D, _D, _D]
+        lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(Tableau), C.c_int, _D, _D, _D, _D]
         self._lib = lib
         self.degrees = tuple((C.c_int * NDEG).in_dll(lib, "sd_phi_degree"))
         self.theta = np.ctypeslib.as_array((C.c_double * (NDEG * (PMAX + 1))).in_dll(lib, "sd_phi_theta")).reshape(PMAX + 1, NDEG).copy()
@@ -147,7 +137,7 @@ class PhiKernel:
         n = hS.shape[0]
         out = np.empty((tab.n_entry, n, n))
         work = np.empty(len(tab.c) * (tab.pmax + 1) * n * n + WORK_MATRICES * n * n)
-        with _Struct(tab) as st:
+        with TableauStruct(tab) as st:
             self._check(self._lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
         return out
 
@@ -158,24 +148,9 @@ class PhiKernel:
         sigma = np.empty(tab.n_entry)
         D = np.empty((tab.n_entry, r, r))
         work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r)
-        with _Struct(tab) as st:
+        with TableauStruct(tab) as st:
             self._check(self._lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
         return sigma, D
-
-
-class _Struct:
-    """An ``sd_tableau`` pointing into the arrays of a :class:`TableauData` (kept alive)."""
-
-    def __init__(self, tab: TableauData) -> None:
-        self._keep = [np.ascontiguousarray(a, dtype=dt) for a, dt in ((tab.c, float), (tab.start, np.int32), (tab.w, float), (tab.k, np.int32), (tab.ic, np.int32))]
-        c, start, w, k, ic = self._keep
-        self.struct = _Tableau(tab.ns, len(c), tab.pmax, _dp(c), _ip(start), _dp(w), _ip(k), _ip(ic))
-
-    def __enter__(self) -> C._Pointer:
-        return C.byref(self.struct)
-
-    def __exit__(self, *exc: object) -> None:
-        self._keep.clear()
 
 
 def build_phi_kernel(folder: Path) -> PhiKernel:

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from symdae.analysis.split import Split
@@ -58,7 +57,6 @@ class Plan:
     split: Split
     segments: tuple[Segment, ...]
     structure: Structure
-    fbar: ca.Function
     t0: float
     t_end: float
     x0: np.ndarray
@@ -134,6 +132,9 @@ def solver_error(plan: Plan, info: FailureInfo) -> SolverError:
     if info.kind == "divergence":
         what = "output" if info.variable in plan.system.y_index else "state"
         msg = f"the solution diverged {at}: {what} '{info.variable}' = {info.value:.3g}"
+    elif info.kind == "split":
+        msg = (f"the split '{plan.split.name}' could not be updated {at}: the reduced Jacobian is not finite or its "
+               "dominant subspace degenerated")
     elif info.kind == "singular":
         msg = f"I - dg/dy is singular (not index 1 here) {at}, worst output '{info.variable}' = {info.value:.3g}"
     else:

@@ -6,8 +6,14 @@ Easy to read and trusted; the compiled C stepper checks itself against it.  One 
     X_1 = x_n,  Y_1 = y_n
     X_i = E_i x_n + h sum_{j<i} A_ij N_j          (E_i = e^{c_i h S})
     Y_i : Y_i = g(t_n + c_i h, X_i, Y_i)          (direct outputs / simplified Newton)
-    N_i = fbar(t_n + c_i h, X_i, Y_i)
+    N_i = f(t_n + c_i h, X_i, Y_i) - S X_i
     x_{n+1} = e^{hS} x_n + h sum_i B_i N_i,  y_{n+1} = solved at (t_{n+1}, x_{n+1})
+
+A split that follows the solution (:class:`~symdae.analysis.split.Tracking`) recomputes
+``S`` from the reduced Jacobian at the start of every ``update_every``-th step of a
+segment (the first step included), with the same algorithm as the C stepper, and the
+coefficients from it by :meth:`~symdae.methods.tableau.Method.coefficients` (dense phi
+functions: an independent check of the C stepper's low-rank and Taylor kernels).
 """
 
 from __future__ import annotations
@@ -20,8 +26,10 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg as sla
 
-from symdae.analysis.structure import equilibrate
-from symdae.errors import FailureInfo, SolverError
+from symdae.analysis.split import SplitKind, track_dominant
+from symdae.analysis.structure import equilibrate, reduced_jacobian
+from symdae.errors import FailureInfo, SolverError, SplitError, SymdaeError
+from symdae.methods import Coefficients
 from symdae.runtime.plan import Plan, RawResult, solver_error
 
 log = logging.getLogger(__name__)
@@ -94,14 +102,63 @@ class _OutputSolver:
         return solver_error(self.plan, info)
 
 
+class _SplitState:
+    """``S`` and the method's coefficients for the current step (tracking splits update them)."""
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        self.tracking = plan.split.tracking
+        self.S = plan.split.constant_S
+        tr = self.tracking
+        self.V = None if tr is None or tr.V0 is None else np.array(tr.V0, dtype=float)
+        self.W = None if tr is None or tr.W0 is None else np.array(tr.W0, dtype=float)
+        self.since = 0
+        self.h = 0.0
+        self.E: list[np.ndarray] = []
+        self.A: list[list[np.ndarray]] = []
+        self.B: list[np.ndarray] = []
+        self.E_end = np.zeros(0)
+
+    def start_segment(self, h: float, cf: Coefficients) -> None:
+        self.h, self.since = h, 0
+        self._set(cf)
+
+    def _set(self, cf: Coefficients) -> None:
+        self.E = [np.asarray(e) for e in cf.E]
+        self.A = [[np.asarray(a) for a in row] for row in cf.A]
+        self.B = [np.asarray(b) for b in cf.B]
+        self.E_end = np.asarray(cf.E_end)
+
+    def before_step(self, t: float, x: np.ndarray, y: np.ndarray, step: int) -> None:
+        tr = self.tracking
+        if tr is None:
+            return
+        if self.since % tr.update_every == 0:
+            try:
+                J = reduced_jacobian(self.plan.system, t, x, y)
+                if not np.all(np.isfinite(J)):
+                    raise SplitError("the reduced Jacobian is not finite")
+                if tr.kind == SplitKind.DOMINANT:
+                    self.S, self.V, self.W = track_dominant(J, self.V, self.W, tr.iterations)
+                else:
+                    self.S = J
+            except (SymdaeError, np.linalg.LinAlgError) as exc:
+                log.debug("split update failed: %s", exc)
+                info = FailureInfo(kind="split", step=step, time=float(t), variable=self.plan.system.x_names[0], value=float(x[0]))
+                raise solver_error(self.plan, info) from None
+            self._set(self.plan.method.coefficients(self.h * self.S))
+        self.since += 1
+
+
 def run(plan: Plan, progress: Progress | None = None) -> RawResult:
     """Integrate with the reference stepper (see the module docstring and :mod:`symdae.runtime.plan`)."""
     sys_ = plan.system
     s = plan.method.stage_count
     c = np.array(plan.method.c)
-    fbar = plan.fbar
+    f = plan.system.f
     count = _Counters()
     outputs = _OutputSolver(plan, count)
+    split = _SplitState(plan)
 
     keep = plan.grid_indices
     x_out = np.empty((len(keep), sys_.n_x))
@@ -117,13 +174,11 @@ def run(plan: Plan, progress: Progress | None = None) -> RawResult:
     n, t_start = 0, plan.t0
     for seg in plan.segments:
         h = seg.h
-        cf = seg.coefficients
-        E = [np.asarray(e) for e in cf.E]
-        A = [[np.asarray(a) for a in row] for row in cf.A]
-        B = [np.asarray(b) for b in cf.B]
-        E_end = np.asarray(cf.E_end)
+        split.start_segment(h, seg.coefficients)
         for k in range(seg.n_steps):
             tn = t_start + k * h
+            split.before_step(tn, x, y, n + 1)
+            E, A, B, S = split.E, split.A, split.B, split.S
             Y = y
             for i in range(s):
                 ti = tn + c[i] * h
@@ -135,8 +190,8 @@ def run(plan: Plan, progress: Progress | None = None) -> RawResult:
                         Xi = Xi + h * (A[i][j] @ N[j])
                     Y = outputs.solve(ti, Xi, Y, n + 1)
                 count.f += 1
-                N[i] = np.asarray(fbar(ti, Xi, Y)).ravel()
-            x_new = E_end @ x
+                N[i] = np.asarray(f(ti, Xi, Y)).ravel() - S @ Xi
+            x_new = split.E_end @ x
             for i in range(s):
                 x_new = x_new + h * (B[i] @ N[i])
             _check_divergence(plan, x_new, sys_.x_names, plan.blowup, n + 1, tn + h)

@@ -121,7 +121,7 @@ CASES = [
     # ---- not index 1
     # y1 = y2 + x, y2 = y1: I - dg/dy = [[1, -1], [-1, 1]] and no solution; Newton stops on it.
     Case("singular-I-minus-gy", edit('"alpha*x"', '"u + x"', '"2*v"', '"v"'), IndexError1,
-         ("I - dg/dy is singular", "not index 1", "a.y", "b.w"), structure=True),
+         ("I - dg/dy of the algebraic loop", "is singular", "not index 1", "a.y", "b.w"), structure=True),
     # ---- wrong types
     Case("parameter-string", edit("alpha = 0.5", 'alpha = "0.5"'), ParameterError, ("parameters.alpha", "must be a number", "str")),
     Case("parameter-bool", edit("alpha = 0.5", "alpha = true"), ParameterError, ("parameters.alpha", "must be a number", "bool")),

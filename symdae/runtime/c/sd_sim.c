@@ -14,7 +14,7 @@ int sd_sim_init(sd_sim* sim, const double* x0) {
 }
 
 int sd_sim_step(sd_sim* sim) {
-    int rc = sd_step(&sd_the_model, &sd_the_coeffs, &sim->work, sim->t, sim->x, sim->y, sim->step + 1,
+    int rc = sd_step(&sd_the_model, &sd_the_coeffs, 0, &sim->work, sim->t, sim->x, sim->y, sim->step + 1,
                      &sim->counts, &sim->fail);
     if (rc == SD_OK) {
         sim->step += 1;

@@ -35,7 +35,7 @@ def load_model(args: argparse.Namespace) -> System:
         overrides = parse_set(args.set)
     except ParameterError as exc:
         raise ParameterError(f"{args.model}: {exc}") from None
-    return load(args.model, **overrides)
+    return load(args.model, "--set", **overrides)
 
 
 class ProgressBar:

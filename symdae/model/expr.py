@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
@@ -145,6 +146,13 @@ _CMPOPS: Mapping[type, Callable[[ca.SX, ca.SX], ca.SX]] = {
     ast.Eq: lambda a, b: a == b,
     ast.NotEq: lambda a, b: a != b,
 }
+#: How each binary operator is spelled (to point error columns at the operator itself).
+_BINOP_SYMBOLS: Mapping[type, str] = {
+    ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**", ast.MatMult: "@",
+    ast.BitXor: "^", ast.BitAnd: "&", ast.BitOr: "|", ast.FloorDiv: "//", ast.Mod: "%",
+    ast.LShift: "<<", ast.RShift: ">>",
+}
+_NEWLINE = re.compile(r"\r\n|\r|\n")
 _FORBIDDEN_HINTS: Mapping[type, str] = {
     ast.Attribute: "attribute access (a.b) is not allowed",
     ast.Lambda: "lambda is not allowed",
@@ -223,12 +231,38 @@ def _parse(source: str, where: Location) -> ast.Expression:
     try:
         tree = ast.parse(source.strip(), mode="eval")
     except SyntaxError as exc:
-        col = f" at column {exc.offset}" if exc.offset else ""
+        col = f" at column {source_offset(source, exc.lineno or 1, exc.offset - 1) + 1}" if exc.offset else ""
         raise ExpressionError(f"{where}: syntax error{col} in {source!r:.80}: {exc.msg}") from None
     except (RecursionError, MemoryError, ValueError) as exc:
         raise ExpressionError(f"{where}: cannot parse expression ({type(exc).__name__}): {source!r:.80}") from None
     _check_depth(tree, where)
     return tree
+
+
+def source_offset(source: str, lineno: int, col: int, col_in_bytes: bool = False) -> int:
+    """Index into ``source`` of a position that :mod:`ast` reports in ``source.strip()``.
+
+    Parameters
+    ----------
+    source
+        The expression string as written in the model file.
+    lineno, col
+        1-based line and 0-based column in the stripped string (what ``ast.parse`` saw).
+    col_in_bytes
+        ``col`` counts UTF-8 bytes (node ``col_offset``), not characters (``SyntaxError``).
+
+    Returns
+    -------
+    int
+        The 0-based character index in ``source`` (clipped to its length); messages add 1.
+    """
+    stripped = source.strip()
+    lead = len(source) - len(source.lstrip())
+    starts = [0] + [m.end() for m in _NEWLINE.finditer(stripped)]
+    start = starts[min(max(lineno, 1), len(starts)) - 1]
+    line = stripped[start:]
+    chars = len(line.encode("utf-8")[:col].decode("utf-8", errors="ignore")) if col_in_bytes else col
+    return min(lead + start + max(chars, 0), len(source))
 
 
 def _check_depth(tree: ast.AST, where: Location) -> None:
@@ -248,9 +282,24 @@ class _Translator:
         self.where = where
         self.source = source
 
+    def offset(self, node: ast.AST) -> int | None:
+        """0-based index in the original string of where ``node`` is (a binary operation: its operator)."""
+        if not hasattr(node, "col_offset"):
+            return None
+        start = source_offset(self.source, node.lineno, node.col_offset, col_in_bytes=True)
+        if isinstance(node, ast.BinOp):
+            # ast gives no operator position: it is the first operator symbol between the
+            # operands (only brackets and blanks can be there besides it).
+            gap_lo = source_offset(self.source, node.left.end_lineno or 1, node.left.end_col_offset or 0, col_in_bytes=True)
+            gap_hi = source_offset(self.source, node.right.lineno, node.right.col_offset, col_in_bytes=True)
+            found = self.source.find(_BINOP_SYMBOLS.get(type(node.op), "\0"), gap_lo, gap_hi)
+            return found if found >= 0 else start
+        return start
+
     def fail(self, node: ast.AST, message: str) -> ExpressionError:
-        col = getattr(node, "col_offset", None)
-        at = f" (column {col + 1})" if col is not None else ""
+        """The error for ``node``: location, message, 1-based column in the original string."""
+        pos = self.offset(node)
+        at = f" (column {pos + 1})" if pos is not None else ""
         return ExpressionError(f"{self.where}: {message}{at} in {self.source!r:.80}")
 
     def visit(self, node: ast.AST) -> ca.SX:

@@ -37,13 +37,22 @@ _SUBMODEL_KEYS = {"states", "inputs", "outputs", "der", "parameters", "define", 
 PARAM_LIMIT = 1e100
 
 
-def load(path: str | Path, **overrides: float) -> System:
+#: Where overrides come from by default, for error messages ("unknown parameter 'k' in ...").
+KEYWORD_ORIGIN = "the keyword arguments of load()"
+
+
+def load(path: str | Path, origin: str = KEYWORD_ORIGIN, /, **overrides: float) -> System:
     """Load a model file.
 
     Parameters
     ----------
     path
-        A ``.toml`` or ``.py`` model file.
+        A ``.toml`` or ``.py`` model file. Error messages and ``System.source`` show it as
+        given (a relative path stays relative; a Python model file's ``__file__`` is it too).
+    origin
+        Where ``overrides`` come from, as error messages name it: the keyword arguments of
+        ``load`` by default, ``"--set"`` from the CLI. Positional-only, so a model
+        parameter may be called ``origin``.
     **overrides
         Parameter values replacing the file's defaults, by global name (``Ks=3e6``);
         a bare local name is accepted when unambiguous.
@@ -57,9 +66,9 @@ def load(path: str | Path, **overrides: float) -> System:
     if not p.is_file():
         raise ModelError(f"{path}: model file not found")
     if p.suffix == ".toml":
-        system = _load_toml(p, overrides)
+        system = _load_toml(p, overrides, origin)
     elif p.suffix == ".py":
-        system = _load_python(p, overrides)
+        system = _load_python(p, overrides, origin)
     else:
         raise ModelError(f"{path}: unknown model file type '{p.suffix}' (expected .toml or .py)")
     log.info("loaded %s", system.describe())
@@ -67,7 +76,7 @@ def load(path: str | Path, **overrides: float) -> System:
 
 
 # --------------------------------------------------------------------------- TOML
-def _load_toml(path: Path, overrides: Mapping[str, float]) -> System:
+def _load_toml(path: Path, overrides: Mapping[str, float], origin: str) -> System:
     src = str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -98,7 +107,7 @@ def _load_toml(path: Path, overrides: Mapping[str, float]) -> System:
         sd = _table(sdoc, src, f"submodels.{sname}")
         for k, v in _parameters(_table(sd.get("parameters", {}), src, f"submodels.{sname}.parameters"), src, f"submodels.{sname}.parameters").items():
             local_params[f"{sname}.{k}"] = v
-    values = _apply_overrides(src, {**global_params, **local_params}, overrides)
+    values = _apply_overrides(src, {**global_params, **local_params}, overrides, origin)
     shared = {k: ca.SX.sym(k) for k in global_params}
 
     submodels = [
@@ -182,29 +191,30 @@ def _parameters(table: Mapping[str, Any], src: str, key: str) -> dict[str, float
     return out
 
 
-def _apply_overrides(src: str, defaults: Mapping[str, float], overrides: Mapping[str, float]) -> dict[str, float]:
+def _apply_overrides(src: str, defaults: Mapping[str, float], overrides: Mapping[str, float], origin: str) -> dict[str, float]:
     values = dict(defaults)
     for key, value in overrides.items():
         matches = [key] if key in defaults else [p for p in defaults if p.rsplit(".", 1)[-1] == key]
         if not matches:
-            raise ParameterError(f"{src}: unknown parameter '{key}' in --set (parameters: {', '.join(defaults) or 'none'})")
+            raise ParameterError(f"{src}: unknown parameter '{key}' in {origin} (parameters: {', '.join(defaults) or 'none'})")
         if len(matches) > 1:
             raise ParameterError(f"{src}: parameter '{key}' is ambiguous ({', '.join(matches)}); use the full name")
         try:
-            values[matches[0]] = check_value(value, f"parameter '{key}'", f"{src}, --set", limit=PARAM_LIMIT)
+            values[matches[0]] = check_value(value, f"parameter '{key}'", f"{src}, {origin}", limit=PARAM_LIMIT)
         except ModelError as exc:
             raise ParameterError(str(exc)) from None
     return values
 
 
 # --------------------------------------------------------------------------- Python
-def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
+def _load_python(path: Path, overrides: Mapping[str, float], origin: str) -> System:
     src = str(path)
     mod_name = f"symdae_model_{abs(hash(path.resolve()))}"
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
         raise ModelError(f"{src}: cannot import as a Python module")
     module = importlib.util.module_from_spec(spec)
+    module.__file__ = src  # the path as the user gave it: models pass it on as source=__file__
     try:
         sys.modules[mod_name] = module
         spec.loader.exec_module(module)
@@ -221,7 +231,7 @@ def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
         raise ModelError(f"{src}: a Python model file must define a function build(**params) -> System")
     for key, value in overrides.items():
         try:
-            check_value(value, f"parameter '{key}'", f"{src}, --set", limit=PARAM_LIMIT)
+            check_value(value, f"parameter '{key}'", f"{src}, {origin}", limit=PARAM_LIMIT)
         except ModelError as exc:
             raise ParameterError(str(exc)) from None
     params = inspect.signature(build).parameters
@@ -229,7 +239,7 @@ def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
     for key in overrides:
         if key not in params and not accepts_any:
             known = ", ".join(k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL)
-            raise ParameterError(f"{src}: unknown parameter '{key}' in --set (build() accepts: {known or 'none'})")
+            raise ParameterError(f"{src}: unknown parameter '{key}' in {origin} (build() accepts: {known or 'none'})")
     try:
         system = build(**overrides)
     except SymdaeError:

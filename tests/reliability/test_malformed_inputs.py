@@ -111,7 +111,7 @@ TOML_CASES = [
     Case("t0-1e400", edit('name = "base"', 'name = "base"\nt0 = 1e400'), ModelError, ("model.t0", "finite")),
     Case("initial-expression-overflows", edit("x = 1.0 }", 'x = "1e200*1e200" }'), ModelError,
          (A, "states.x", "not finite"), structure=True),
-    Case("override-1e308", BASE, ParameterError, ("--set", "'alpha'", "finite"), overrides={"alpha": 1e308}),
+    Case("override-1e308", BASE, ParameterError, ("keyword arguments of load()", "'alpha'", "finite"), overrides={"alpha": 1e308}),
     Case("der-literal-1e400", edit('"u - alpha*x"', '"u - 1e400*x"'), ExpressionError, (A, "der.x", "1e400", "not finite"),
          structure=True,
          found="a 1e400 (= inf) literal is accepted by expr.visit_Constant; structure.check then dies in "

@@ -107,8 +107,8 @@ CASES = [
          ("submodels.a.parameters.k", "finite")),
     Case("initial-value-nan", edit("x = 1.0 }", "x = nan }"), ModelError, (A, "state 'x'", "finite")),
     Case("t0-inf", edit('name = "base"', 'name = "base"\nt0 = inf'), ModelError, ("model.t0", "finite")),
-    Case("override-nan", BASE, ParameterError, ("--set", "'alpha'", "finite"), overrides={"alpha": math.nan}),
-    Case("override-inf", BASE, ParameterError, ("--set", "'alpha'", "finite"), overrides={"alpha": math.inf}),
+    Case("override-nan", BASE, ParameterError, ("keyword arguments of load()", "'alpha'", "finite"), overrides={"alpha": math.nan}),
+    Case("override-inf", BASE, ParameterError, ("keyword arguments of load()", "'alpha'", "finite"), overrides={"alpha": math.inf}),
     Case("override-not-a-number", BASE, ParameterError, ("'alpha'", "must be a number"), overrides={"alpha": "big"}),  # type: ignore[dict-item]
     Case("override-unknown", BASE, ParameterError, ("unknown parameter 'gamma'", "alpha"), overrides={"gamma": 1.0}),
     # ---- forbidden constructs

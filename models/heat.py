@@ -46,7 +46,7 @@ from __future__ import annotations
 import casadi as ca
 
 from symdae.errors import ModelError
-from symdae.model.submodel import SubmodelBuilder
+from symdae.model.builder import ModelBuilder
 from symdae.model.system import System
 
 
@@ -67,13 +67,13 @@ def build(
     if float(n) != int(n) or int(n) < 2:
         raise ModelError(f"{__file__}: parameter 'n' (grid size) must be an integer >= 2, got {n!r}")
     n = int(n)
-    t = ca.SX.sym("t")
+    m = ModelBuilder("heat", source=__file__,
+                     description=f"1-D heat equation on {n} nodes (flux-heated left end, ambient right end) "
+                     "coupled algebraically to a thermostat-controlled heater")
     values = {"L": L, "D": D, "k": k, "T_amb": T_amb, "Ch": Ch, "G": G, "Pmax": Pmax, "Tset": Tset, "w": w, "Th0": Th0}
-    p = {name: ca.SX.sym(name) for name in values}
+    p = {name: m.parameter(name, value) for name, value in values.items()}
 
-    rod = SubmodelBuilder("rod", t=t, source=__file__)
-    for name in ("L", "D", "k", "T_amb"):
-        rod.parameter(name, values[name], shared=True, symbol=p[name])
+    rod = m.submodel("rod")
     u = [rod.state(f"u{i}", p["T_amb"]) for i in range(1, n + 1)]
     q = rod.input("q")
     dx = p["L"] / (n + 1)
@@ -85,9 +85,7 @@ def build(
     rod.output("Tb", ghost_left)
     rod.output("Tsense", u[(n + 1) // 2 - 1])
 
-    heater = SubmodelBuilder("heater", t=t, source=__file__)
-    for name in ("Ch", "G", "Pmax", "Tset", "w", "Th0"):
-        heater.parameter(name, values[name], shared=True, symbol=p[name])
+    heater = m.submodel("heater")
     Th = heater.state("Th", p["Th0"])
     Tb = heater.input("Tb")
     Tsense = heater.input("Tsense")
@@ -96,12 +94,4 @@ def build(
     heater.der("Th", (power - flux) / p["Ch"])
     heater.output("q", flux)
 
-    return System.couple(
-        "heat",
-        [rod.build(), heater.build()],
-        {"rod.q": "heater.q", "heater.Tb": "rod.Tb", "heater.Tsense": "rod.Tsense"},
-        t0=0.0,
-        source=__file__,
-        description=f"1-D heat equation on {n} nodes (flux-heated left end, ambient right end) "
-        "coupled algebraically to a thermostat-controlled heater",
-    )
+    return m.build({"rod.q": "heater.q", "heater.Tb": "rod.Tb", "heater.Tsense": "rod.Tsense"})

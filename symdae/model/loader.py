@@ -26,7 +26,8 @@ import casadi as ca
 
 from symdae.errors import ModelError, ParameterError, SymdaeError
 from symdae.model.expr import Location, parse, resolve_definitions
-from symdae.model.submodel import SubmodelBuilder, check_name, check_value
+from symdae.model.builder import ModelBuilder
+from symdae.model.submodel import check_name, check_value
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
@@ -97,7 +98,6 @@ def _load_toml(path: Path, overrides: Mapping[str, float], origin: str) -> Syste
         raise ModelError(f"{src}, field 'model.description': must be a string")
     _unknown_keys(meta, {"name", "t0", "description"}, src, "model")
 
-    t = ca.SX.sym("t")
     global_params = _parameters(_table(doc.get("parameters", {}), src, "parameters"), src, "parameters")
     local_params = {}
     subs_doc = _table(doc.get("submodels", {}), src, "submodels")
@@ -108,28 +108,28 @@ def _load_toml(path: Path, overrides: Mapping[str, float], origin: str) -> Syste
         for k, v in _parameters(_table(sd.get("parameters", {}), src, f"submodels.{sname}.parameters"), src, f"submodels.{sname}.parameters").items():
             local_params[f"{sname}.{k}"] = v
     values = _apply_overrides(src, {**global_params, **local_params}, overrides, origin)
-    shared = {k: ca.SX.sym(k) for k in global_params}
-
-    submodels = [
-        _submodel(src, sname, _table(sdoc, src, f"submodels.{sname}"), t, shared, values)
-        for sname, sdoc in subs_doc.items()
-    ]
+    model = ModelBuilder(name, source=src, t0=t0, description=description)
+    for gname in global_params:
+        model.parameter(gname, values[gname])
+    for sname, sdoc in subs_doc.items():
+        _submodel(model, sname, _table(sdoc, src, f"submodels.{sname}"), values)
     conns = _table(doc.get("connections", {}), src, "connections")
     for k, v in conns.items():
         if not isinstance(v, str):
             raise ModelError(f"{src}, field 'connections.\"{k}\"': expected an output name string, got {type(v).__name__}")
-    return System.couple(name, submodels, conns, t0=t0, source=src, description=description)
+    return model.build(conns)
 
 
-def _submodel(src: str, sname: str, sd: Mapping[str, Any], t: ca.SX, shared: Mapping[str, ca.SX], values: Mapping[str, float]) -> Any:
+def _submodel(model: ModelBuilder, sname: str, sd: Mapping[str, Any], values: Mapping[str, float]) -> None:
+    """Declare submodel ``sname`` of a TOML file in ``model`` (built with the others by ``model.build``)."""
+    src = model.source
+    shared = model.parameters
     where_sub = f"{src}, submodel '{sname}'"
     _unknown_keys(sd, _SUBMODEL_KEYS, src, f"submodels.{sname}")
     if not isinstance(sd.get("description", ""), str):
         raise ModelError(f"{src}, submodel '{sname}', field 'submodels.{sname}.description': must be a string, got {type(sd['description']).__name__}")
-    b = SubmodelBuilder(sname, t=t, source=src)
-    symbols: dict[str, ca.SX] = {"t": t}
-    for gname, sym in shared.items():
-        symbols[gname] = b.parameter(gname, values[gname], shared=True, symbol=sym)
+    b = model.submodel(sname)
+    symbols: dict[str, ca.SX] = {"t": model.t, **shared}
     for local in _table(sd.get("parameters", {}), src, f"submodels.{sname}.parameters"):
         if local in shared:
             raise ModelError(f"{where_sub}, field 'parameters.{local}': '{local}' is already a global parameter")
@@ -165,7 +165,6 @@ def _submodel(src: str, sname: str, sd: Mapping[str, Any], t: ca.SX, shared: Map
         b.output(y, parse(expr, symbols, loc(f"outputs.{y}")))
     if "S" in sd:
         b.stiff_part(parse(sd["S"], symbols, loc("S")))
-    return b.build()
 
 
 def _table(value: object, src: str, key: str) -> Mapping[str, Any]:

@@ -111,18 +111,24 @@ class Submodel:
 class SubmodelBuilder:
     """Assemble a :class:`Submodel` step by step, validating as it goes.
 
+    Usually created by :meth:`symdae.model.builder.ModelBuilder.submodel`, which passes
+    the model-level parameters as ``shared`` (visible here under their bare global names).
+
     Example
     -------
     >>> b = SubmodelBuilder("tank1", t=ca.SX.sym("t"))
-    >>> alpha = b.parameter("alpha", 0.5, shared=True)
+    >>> k = b.parameter("k", 0.5)          # submodel parameter, global name tank1.k
     >>> x = b.state("x", 1.0); u = b.input("u")
-    >>> b.der("x", u - alpha * x); b.output("y", alpha * x)
+    >>> b.der("x", u - k * x); b.output("y", k * x)
     >>> sub = b.build()
     """
 
     name: str
     t: ca.SX
     source: str = "<python>"
+    #: Model-level parameters visible in this submodel: global name -> (symbol, value). Read
+    #: when the submodel is built, so parameters the model declares later are included.
+    shared: Mapping[str, tuple[ca.SX, float]] = field(default_factory=dict)
     _states: dict[str, tuple[ca.SX, ca.SX]] = field(default_factory=dict)
     _inputs: dict[str, ca.SX] = field(default_factory=dict)
     _params: dict[str, tuple[ca.SX, float]] = field(default_factory=dict)
@@ -137,9 +143,10 @@ class SubmodelBuilder:
     def where(self) -> str:
         return f"{self.source}, submodel '{self.name}'"
 
-    def _fresh(self, local: str, what: str) -> str:
+    def check_fresh(self, local: str, what: str) -> str:
+        """Validate ``local`` as a new name in this submodel, or raise :class:`ModelError`."""
         check_name(local, what, self.where)
-        taken = set(self._states) | set(self._inputs) | set(self._outputs)
+        taken = set(self._states) | set(self._inputs) | set(self._outputs) | set(self.shared)
         taken |= {k.rsplit(".", 1)[-1] for k in self._params}
         if local in taken:
             raise ModelError(f"{self.where}: duplicate name '{local}' ({what} clashes with an existing variable)")
@@ -147,7 +154,7 @@ class SubmodelBuilder:
 
     def state(self, local: str, x0: float | ca.SX) -> ca.SX:
         """Declare a state with its initial value (a number or an expression of parameters)."""
-        self._fresh(local, "state")
+        self.check_fresh(local, "state")
         sym = ca.SX.sym(f"{self.name}.{local}")
         if isinstance(x0, ca.SX):
             init = _scalar(x0, f"{self.where}, field 'states.{local}'")
@@ -158,18 +165,20 @@ class SubmodelBuilder:
 
     def input(self, local: str) -> ca.SX:
         """Declare an input; returns its symbol."""
-        self._fresh(local, "input")
+        self.check_fresh(local, "input")
         sym = ca.SX.sym(f"{self.name}.{local}")
         self._inputs[local] = sym
         return sym
 
     def parameter(self, local: str, value: float, shared: bool = False, symbol: ca.SX | None = None) -> ca.SX:
-        """Declare a parameter with its default value; returns its symbol.
+        """Declare a submodel parameter (global name ``submodel.local``); returns its symbol.
 
-        ``shared=True`` gives it the bare global name (model-level parameter) so that
-        several submodels can use the same symbol (pass it as ``symbol``).
+        Model-level parameters (bare global names, as in a TOML ``[parameters]`` table) are
+        declared with :meth:`symdae.model.builder.ModelBuilder.parameter` instead.  The
+        low-level form ``shared=True`` gives this one the bare global name; several
+        submodels then need the same ``symbol`` (which ``ModelBuilder`` does for you).
         """
-        self._fresh(local, "parameter")
+        self.check_fresh(local, "parameter")
         gname = local if shared else f"{self.name}.{local}"
         sym = symbol if symbol is not None else ca.SX.sym(gname)
         self._params[gname] = (sym, check_value(value, f"parameter '{local}'", self.where))
@@ -185,7 +194,7 @@ class SubmodelBuilder:
 
     def output(self, local: str, expr: ca.SX | float) -> None:
         """Declare an output with its expression ``g``."""
-        self._fresh(local, "output")
+        self.check_fresh(local, "output")
         self._outputs[local] = _scalar(expr, f"{self.where}, field 'outputs.{local}'")
 
     def stiff_part(self, S: ca.SX | np.ndarray) -> None:
@@ -204,16 +213,18 @@ class SubmodelBuilder:
         u = ca.vertcat(*self._inputs.values()) if self._inputs else ca.SX(0, 1)
         f = ca.vertcat(*[self._der[s] for s in self._states]) if n else ca.SX(0, 1)
         g = ca.vertcat(*self._outputs.values()) if self._outputs else ca.SX(0, 1)
-        allowed = [self.t, x, u] + [p for p, _ in self._params.values()]
+        params = {**self.shared, **self._params}
+        p_syms = [p for p, _ in params.values()]
+        allowed = [self.t, x, u] + p_syms
         self._check_free(f, allowed, "der")
         self._check_free(g, allowed, "outputs")
         x0 = ca.vertcat(*[v for _, v in self._states.values()]) if n else ca.SX(0, 1)
-        self._check_free(x0, [p for p, _ in self._params.values()], "states", "initial values may depend on parameters only")
+        self._check_free(x0, p_syms, "states", "initial values may depend on parameters only")
         S = self._S
         if S is not None:
             if S.shape != (n, n):
                 raise ModelError(f"{self.where}, field 'S': declared S is {S.size1()}x{S.size2()}, expected {n}x{n} (one row and column per state)")
-            self._check_free(S, [p for p, _ in self._params.values()], "S", "S may depend on parameters only")
+            self._check_free(S, p_syms, "S", "S may depend on parameters only")
         return Submodel(
             name=self.name,
             t=self.t,
@@ -223,7 +234,7 @@ class SubmodelBuilder:
             x=x,
             u=u,
             x0=x0,
-            params=dict(self._params),
+            params=params,
             f=f,
             g=g,
             S=S,

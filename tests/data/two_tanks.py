@@ -10,39 +10,27 @@ the loader imports this file and calls ``build(**overrides)``, which must return
 
 from __future__ import annotations
 
-import casadi as ca
-
-from symdae.model.submodel import SubmodelBuilder
+from symdae.model.builder import ModelBuilder
 from symdae.model.system import System
 
 
 def build(alpha: float = 0.5, beta: float = 0.3, x1_0: float = 1.0, x2_0: float = 0.5) -> System:
     """The two coupled water tanks; parameters as in models/water_tanks.toml."""
-    t = ca.SX.sym("t")
-    # Model-level (shared) parameters: one symbol each, bare global names like in TOML.
-    values = {"alpha": alpha, "beta": beta, "x1_0": x1_0, "x2_0": x2_0}
-    syms = {name: ca.SX.sym(name) for name in values}
+    m = ModelBuilder("water_tanks", source=__file__,
+                     description="Appendix B water tanks, Python form (tests/data/two_tanks.py)")
+    # Model-level parameters: bare global names, visible in every submodel (TOML [parameters]).
+    a, b = m.parameter("alpha", alpha), m.parameter("beta", beta)
+    level0 = {"tank1": m.parameter("x1_0", x1_0), "tank2": m.parameter("x2_0", x2_0)}
 
-    def tank(name: str, level0: str) -> tuple[SubmodelBuilder, ca.SX, ca.SX]:
-        b = SubmodelBuilder(name, t=t, source=__file__)
-        for pname, value in values.items():
-            b.parameter(pname, value, shared=True, symbol=syms[pname])
-        x = b.state("x", syms[level0])  # initial value: an expression of parameters
-        return b, x, b.input("u")
+    t1 = m.submodel("tank1")
+    x1, u1 = t1.state("x", level0["tank1"]), t1.input("u")  # initial value: an expression of parameters
+    t1.der("x", u1 - a * x1)
+    t1.output("y", a * x1)
 
-    t1, x1, u1 = tank("tank1", "x1_0")
-    t1.der("x", u1 - syms["alpha"] * x1)
-    t1.output("y", syms["alpha"] * x1)
+    t2 = m.submodel("tank2")
+    t2.state("x", level0["tank2"])
+    u2 = t2.input("u")
+    t2.der("x", u2 - b * u2)
+    t2.output("y", b * u2)
 
-    t2, _, u2 = tank("tank2", "x2_0")
-    t2.der("x", u2 - syms["beta"] * u2)
-    t2.output("y", syms["beta"] * u2)
-
-    return System.couple(
-        "water_tanks",
-        [t1.build(), t2.build()],
-        {"tank2.u": "tank1.y", "tank1.u": "tank2.y"},
-        t0=0.0,
-        source=__file__,
-        description="Appendix B water tanks, Python form (tests/data/two_tanks.py)",
-    )
+    return m.build({"tank2.u": "tank1.y", "tank1.u": "tank2.y"})

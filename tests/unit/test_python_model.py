@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from symdae.analysis.structure import check
-from symdae.errors import ParameterError
+from symdae.errors import ModelError, ParameterError
+from symdae.model.builder import ModelBuilder
 from symdae.model.loader import load
 from symdae.model.system import System
 
@@ -80,3 +82,85 @@ def test_loading_twice_is_independent() -> None:
     a, b = load(PY, alpha=0.1), load(PY, alpha=0.9)
     assert a.parameters["alpha"] == 0.1 and b.parameters["alpha"] == 0.9
     assert not {m for m in set(sys.modules) - before if m.startswith("symdae_model_")}
+
+
+# The README's minimal example ("Python model files") and its TOML form.
+DECAY_PY = '''
+from symdae.model.builder import ModelBuilder
+from symdae.model.system import System
+
+def build(k: float = 1.0, x0: float = 1.0) -> System:
+    m = ModelBuilder("decay", source=__file__)
+    kk = m.parameter("k", k)
+    b = m.submodel("decay")
+    c = b.parameter("c", 2.0)
+    x = b.state("x", m.parameter("x0", x0))
+    b.der("x", -kk * x)
+    b.output("y", c * kk * x)
+    return m.build({})
+'''
+DECAY_TOML = '''
+[model]
+name = "decay"
+[parameters]
+k = 1.0
+x0 = 1.0
+[submodels.decay]
+parameters = { c = 2.0 }
+states  = { x = "x0" }
+der     = { x = "-k*x" }
+outputs = { y = "c*k*x" }
+'''
+
+
+def test_readme_python_example_has_the_toml_global_names(tmp_path: Path) -> None:
+    """Model-level parameters declared the simple way get bare global names, as in TOML."""
+    (tmp_path / "decay.py").write_text(DECAY_PY, encoding="utf-8")
+    (tmp_path / "decay.toml").write_text(DECAY_TOML, encoding="utf-8")
+    for overrides in ({}, {"k": 3.0, "x0": 2.0}):
+        py, toml = load(tmp_path / "decay.py", **overrides), load(tmp_path / "decay.toml", **overrides)
+        assert dict(py.parameters) == dict(toml.parameters) == {"decay.c": 2.0, "k": overrides.get("k", 1.0),
+                                                               "x0": overrides.get("x0", 1.0)}
+        assert [str(s) for s in ca.symvar(py.p_sym)] == [str(s) for s in ca.symvar(toml.p_sym)]
+        np.testing.assert_array_equal(py.x0, toml.x0)
+        x, y = np.array([0.7]), np.zeros(1)
+        np.testing.assert_allclose(py.rhs(0.0, x, y), toml.rhs(0.0, x, y), rtol=1e-15)
+        np.testing.assert_allclose(py.outputs(0.0, x, y), toml.outputs(0.0, x, y), rtol=1e-15)
+    assert load(tmp_path / "decay.py").with_parameters(k=5.0).parameters["k"] == 5.0
+
+
+def test_model_parameters_are_shared_by_every_submodel() -> None:
+    m = ModelBuilder("pair")
+    a = m.submodel("a")
+    k = m.parameter("k", 2.0)  # declared after submodel 'a' was started: still visible there
+    b = m.submodel("b")
+    xa, xb = a.state("x", 1.0), b.state("x", 1.0)
+    a.der("x", -k * xa)
+    b.der("x", -k * xb)
+    a.output("y", k * xa)
+    system = m.build({})
+    assert dict(system.parameters) == {"k": 2.0}
+    np.testing.assert_allclose(system.with_parameters(k=3.0).rhs(0.0, np.ones(2), np.zeros(1)), [-3.0, -3.0])
+
+
+@pytest.mark.parametrize("order", ["model first", "submodel first"])
+def test_model_parameter_clashing_with_a_submodel_name(order: str) -> None:
+    m = ModelBuilder("clash", source="clash.py")
+    if order == "model first":
+        m.parameter("k", 1.0)
+        with pytest.raises(ModelError, match=r"clash.py, submodel 'a'.*duplicate name 'k'"):
+            m.submodel("a").parameter("k", 2.0)
+    else:
+        m.submodel("a").state("k", 1.0)
+        with pytest.raises(ModelError, match=r"clash.py, submodel 'a'.*duplicate name 'k'"):
+            m.parameter("k", 1.0)
+
+
+def test_model_builder_rejects_duplicates() -> None:
+    m = ModelBuilder("dup", source="dup.py")
+    m.parameter("k", 1.0)
+    with pytest.raises(ModelError, match="dup.py, field 'parameters': duplicate parameter 'k'"):
+        m.parameter("k", 2.0)
+    m.submodel("a")
+    with pytest.raises(ModelError, match="dup.py: duplicate submodel name 'a'"):
+        m.submodel("a")

@@ -29,6 +29,36 @@ stable for every sample.  ``h_max`` is the largest step on a logarithmic grid (1
 per decade from ``0.05 / rho(J)`` up to ``horizon``) below which every grid step is stable,
 refined by bisection to 1 %; ``h_max_capped`` says it reached the top of the grid.
 
+Stability is not accuracy
+-------------------------
+``h_max`` is a *linear-stability bound*: below it the numerical solution of the frozen
+linearisation does not blow up, nothing more.  A split that captures the fast modes
+(``block``, ``full``) can be stable for any step and still be useless at ``h = 0.1``
+(the two-mass model forced at ``w = 3``: ``h_max >= 10``, error 45 % and 1600 % at ``h = 0.1``).
+So each candidate also gets an *accuracy hint* ``h_acc``: the largest step whose one-step
+error on the frozen linear problem, accumulated over one period ``P = 2 pi / rho(J)`` of the
+fastest mode of ``J``, stays below ``ACCURACY_TARGET = 1e-3`` relative for every sampled ``J``::
+
+    e(h) = ||R(h) - e^{hJ}||_2 / ||e^{hJ}||_2,      e(h) * P / h <= ACCURACY_TARGET
+
+with the method's exact one-step matrix ``R(h)`` for the split (as above).  Modes that
+``S`` captures contribute almost nothing to ``e(h)``; for a mode ``lambda`` treated
+explicitly ``e(h) ~ C (h |lambda|)^(p+1)`` (``p`` the method's order), which is what
+``e(h)`` measures exactly instead of guessing ``C``.  ``h_acc`` is searched on the
+trial grid of ``h_max`` below ``h_max`` and refined by bisection; it equals ``h_max``
+(``h_acc_capped``) when ``J`` does not limit it (``S = J`` is integrated exactly).
+
+Explicit time dependence (a forcing ``sin(w t)``) is not visible in ``J``.  It sits in
+``fbar`` and is integrated like an explicitly treated oscillatory mode ``lambda = i w``
+(the forcing is the output of a linear oscillator), so the same target gives
+``h <= kappa / w`` with ``kappa`` the largest ``theta`` such that
+``|R(0, i theta) - e^{i theta}| * 2 pi / theta <= ACCURACY_TARGET`` (scalar stability
+function :func:`symdae.methods.stability.stability_function` with ``z_S = 0``;
+``kappa = 0.37`` for ``herk4``/``heerk4``/``etdrk4``, ``0.16`` for order 3, ``0.031`` for
+order 2, ``3.2e-4`` for the Euler methods).  The analysis
+reports ``kappa`` (it does not know ``w``); both hints are estimates for choosing a step to
+start a convergence check from, not error bounds.
+
 Warning (thesis Section 3.4's lesson)
 -------------------------------------
 A mode ``J v = lambda v`` is *stiff* if ``|lambda| >= 0.5 rho(J)`` and ``rho(J)`` is at least
@@ -46,15 +76,17 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import expm
 
 from symdae.analysis.split import CANDIDATES, Split, make_split
 from symdae.errors import SplitError, SymdaeError
 from symdae.methods import Method, get_method
-from symdae.methods.stability import excess_growth, max_stable_step
+from symdae.methods.tableau import Coefficients
+from symdae.methods.stability import CoefficientCache, excess_growth, max_stable_step, stability_function, step_matrix
 from symdae.methods.stability import spectral_radius as _rho
 from symdae.model.system import System
 
@@ -81,6 +113,12 @@ STIFF_RATIO = 10.0
 CAPTURE_DISTANCE = 0.5
 #: Loadings below this fraction of the largest component are not listed.
 LOAD_FRACTION = 0.1
+#: Relative error allowed over one period of the fastest mode (accuracy hints, see module docstring).
+ACCURACY_TARGET = 1e-3
+#: Relative width of the bisection for the accuracy hint (a hint, not a bound).
+ACCURACY_RTOL = 0.05
+#: What ``h_max`` is, for the text and JSON output.
+H_MAX_KIND = "linear-stability bound (largest step that does not blow up the frozen linearisation; not an accuracy bound)"
 
 
 # ---------------------------------------------------------------------------------- results
@@ -136,12 +174,16 @@ class Candidate:
     cost: int
     block_sizes: tuple[int, ...]
     uncaptured: tuple[StiffMode, ...] = ()
+    h_accuracy: float = math.inf
+    h_accuracy_capped: bool = True
 
     def to_dict(self) -> dict[str, object]:
         return {
             "name": self.name,
             "h_max": self.h_max,
             "h_max_capped": self.h_max_capped,
+            "h_accuracy": self.h_accuracy,
+            "h_accuracy_capped": self.h_accuracy_capped,
             "block_diagonal": self.block_diagonal,
             "rho_S": self.rho_S,
             "rho_J": self.rho_J,
@@ -171,6 +213,8 @@ class Analysis:
     stiff_modes: tuple[StiffMode, ...]
     J_samples: tuple[np.ndarray, ...] = field(repr=False, default=())
     wall_s: float = 0.0
+    accuracy_period: float = math.inf
+    forcing_resolution: float = math.inf
 
     @property
     def chosen_candidate(self) -> Candidate:
@@ -196,6 +240,16 @@ class Analysis:
             "reason": self.reason,
             "warnings": list(self.warnings),
             "stiff_modes": [m.to_dict() for m in self.stiff_modes],
+            "h_max_kind": H_MAX_KIND,
+            "accuracy": {
+                "h_accuracy": "per candidate: largest step with one-step error on the frozen linearisation, "
+                              "accumulated over one period of the fastest mode of J, below the target",
+                "target": ACCURACY_TARGET,
+                "period": self.accuracy_period,
+                "forcing_resolution": self.forcing_resolution,
+                "forcing": "explicit forcing frequencies w are not visible in J: resolve them with "
+                           "h <= forcing_resolution / w",
+            },
             "wall_s": self.wall_s,
         }
 
@@ -235,6 +289,95 @@ def predict_h_max(
     grid = np.logspace(math.log10(lo), math.log10(hi), n)
     h = max_stable_step(method, S, Js, h_grid=grid, rtol=BISECT_RTOL, growth_slack=math.log(GROWTH_ALLOWANCE) / horizon)
     return float(h), bool(h >= grid[-1])
+
+
+# ---------------------------------------------------------------------------------- accuracy
+class _Flow:
+    """``e^{hJ}`` for many ``h``: by one eigen-decomposition when ``J`` is well diagonalisable, else ``expm``."""
+
+    def __init__(self, J: np.ndarray) -> None:
+        self.J = J
+        lam, V = np.linalg.eig(J)
+        with np.errstate(all="ignore"):
+            cond = np.linalg.cond(V)
+        self.eig = (lam, V, np.linalg.inv(V)) if np.isfinite(cond) and cond < 1e6 else None
+
+    def __call__(self, h: float) -> np.ndarray:
+        if self.eig is None:
+            return expm(h * self.J)
+        lam, V, Vi = self.eig
+        return ((V * np.exp(h * lam)) @ Vi).real
+
+
+def one_step_error(method: Method, S: np.ndarray, coef: Coefficients, J: np.ndarray, exact: np.ndarray, h: float) -> float:
+    """``||R(h) - e^{hJ}||_2 / ||e^{hJ}||_2``: relative error of one step on the frozen ``x' = J x``.
+
+    ``coef = method.coefficients(h S)`` and ``exact = e^{hJ}``; ``R(h)`` is the one-step
+    matrix with ``fbar = (J - S) x`` (all of ``J`` for a classical method), as in the
+    stability prediction.
+    """
+    R = step_matrix(coef, h * (J - S if method.exponential else J))
+    return float(np.linalg.norm(R - exact, 2) / np.linalg.norm(exact, 2))
+
+
+def _largest_passing(passes: Callable[[float], bool], grid: np.ndarray, rtol: float = BISECT_RTOL) -> tuple[float, bool]:
+    """Largest ``h`` with every grid point up to it passing, refined by bisection to ``rtol``."""
+    if not passes(float(grid[0])):
+        return 0.0, False
+    for lo, hi in zip(grid[:-1], grid[1:]):
+        if not passes(float(hi)):
+            break
+    else:
+        return float(grid[-1]), True
+    lo, hi = float(lo), float(hi)
+    while hi - lo > rtol * lo:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if passes(mid) else (lo, mid)
+    return lo, False
+
+
+def predict_h_accuracy(method: Method, S: np.ndarray, Js: Sequence[np.ndarray], h_max: float,
+                       target: float = ACCURACY_TARGET) -> tuple[float, bool]:
+    """Accuracy hint: largest ``h <= h_max`` with ``one_step_error(h) * P / h <= target`` for every ``J`` in ``Js``.
+
+    ``P = 2 pi / max rho(J)`` is the period of the fastest mode (module docstring).
+
+    Returns
+    -------
+    (float, bool)
+        ``h_acc`` and whether it is ``h_max`` itself (``J`` does not limit the step);
+        ``(h_max, True)`` when every ``J`` is zero.
+    """
+    Js = [np.atleast_2d(J) for J in Js]
+    S = np.atleast_2d(np.asarray(S, dtype=float))
+    rho = max(_rho(J) for J in Js)
+    if rho == 0.0 or not h_max > 0:
+        return h_max, True
+    period = 2 * math.pi / rho
+    lo = min(H_MIN_SCALED / rho, h_max / 10)
+    n = max(2, int(math.ceil(GRID_PER_DECADE * math.log10(h_max / lo))) + 1)
+    grid = np.logspace(math.log10(lo), math.log10(h_max), n)
+    cache = CoefficientCache(method, S)
+    flows = [_Flow(J) for J in Js]
+
+    def passes(h: float) -> bool:
+        coef = cache(h)
+        return all(one_step_error(method, S, coef, f.J, f(h), h) * period / h <= target for f in flows)
+
+    return _largest_passing(passes, grid, ACCURACY_RTOL)
+
+
+def forcing_resolution(method: Method, target: float = ACCURACY_TARGET) -> float:
+    """``kappa``: the largest ``theta = h w`` with ``|R(0, i theta) - e^{i theta}| 2 pi / theta <= target``.
+
+    A forcing of angular frequency ``w`` (invisible in ``J``) is resolved to ``target`` per
+    period with ``h <= kappa / w`` (module docstring).
+    """
+    def passes(theta: float) -> bool:
+        err = abs(stability_function(method, 0.0, 1j * theta) - complex(math.cos(theta), math.sin(theta)))
+        return err * 2 * math.pi / theta <= target
+
+    return _largest_passing(passes, np.logspace(-4, 1, 5 * GRID_PER_DECADE + 1))[0]
 
 
 # ---------------------------------------------------------------------------------- sampling
@@ -406,9 +549,10 @@ def analyze(
                 continue
             raise
         h_max, capped = predict_h_max(m, sp.S, Js, horizon)
+        h_acc, acc_capped = predict_h_accuracy(m, sp.S, Js, h_max)
         cost, sizes = _cost(sp)
         results.append(Candidate(
-            name=name, split=sp, h_max=h_max, h_max_capped=capped,
+            name=name, split=sp, h_max=h_max, h_max_capped=capped, h_accuracy=h_acc, h_accuracy_capped=acc_capped,
             block_diagonal=_block_diagonal(system, sp.S),
             rho_S=_rho(sp.S), rho_J=rho_J, rho_remainder=max(_rho(J - sp.S) for J in Js),
             cost=cost, block_sizes=sizes,
@@ -453,4 +597,5 @@ def analyze(
         horizon=float(horizon), sample_times=times, eig_J=eig_J, candidates=tuple(results),
         chosen=chosen.name, reason=reason, warnings=tuple(warnings), stiff_modes=tuple(modes),
         J_samples=Js, wall_s=wall,
+        accuracy_period=2 * math.pi / rho_J if rho_J > 0 else math.inf, forcing_resolution=forcing_resolution(m),
     )

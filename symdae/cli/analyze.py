@@ -1,4 +1,4 @@
-"""``symdae analyze``: stiffness-split analysis (candidates, predicted stable steps, warnings)."""
+"""``symdae analyze``: stiffness-split analysis (candidates, predicted stable steps, accuracy hints, warnings)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ import json
 from symdae.cli.common import add_model_args, load_model, positive_float
 
 
-def _fmt_h(c) -> str:  # noqa: ANN001
-    return (">= " if c.h_max_capped else "") + f"{c.h_max:.4g}"
+def _fmt_h(h: float, capped: bool) -> str:
+    return (">= " if capped else "") + f"{h:.4g}"
 
 
 def run(args: argparse.Namespace) -> int:
     """``symdae analyze``: compare the split strategies for a method and choose one."""
-    from symdae.analysis.report import analyze
+    from symdae.analysis.report import ACCURACY_TARGET, H_MAX_KIND, analyze
 
     system = load_model(args)
     rep = analyze(system, method=args.method, stiff_param=args.stiff_param, samples=args.samples,
@@ -34,12 +34,19 @@ def run(args: argparse.Namespace) -> int:
           + (f", stiffness parameter {rep.stiff_param}" if rep.stiff_param else ""))
     print(f"  J = dF/dx sampled at t = {', '.join(f'{t:.3g}' for t in rep.sample_times)} (preliminary herk4 run); "
           f"stable = growth <= exact flow x 1e3 over {rep.horizon:g} time units")
-    print(f"  {'split':<11} {'h_max':>10} {'block-diag':>10} {'rho(S)':>10} {'rho(J)':>10} {'rho(J-S)':>10} {'cost':>8}")
+    print(f"  {'split':<11} {'h_max':>10} {'h_acc':>10} {'block-diag':>10} {'rho(S)':>10} {'rho(J)':>10} "
+          f"{'rho(J-S)':>10} {'cost':>8}")
     for c in rep.candidates:
         mark = " <- chosen" if c.name == rep.chosen else ""
-        print(f"  {c.name:<11} {_fmt_h(c):>10} {str(c.block_diagonal):>10} {c.rho_S:>10.4g} {c.rho_J:>10.4g} "
-              f"{c.rho_remainder:>10.4g} {c.cost:>8d}{mark}")
-    print(f"  chosen: {rep.chosen}: {rep.reason}")
+        print(f"  {c.name:<11} {_fmt_h(c.h_max, c.h_max_capped):>10} {_fmt_h(c.h_accuracy, c.h_accuracy_capped):>10} "
+              f"{str(c.block_diagonal):>10} {c.rho_S:>10.4g} {c.rho_J:>10.4g} {c.rho_remainder:>10.4g} {c.cost:>8d}{mark}")
+    print(f"  h_max: {H_MAX_KIND}")
+    print(f"  h_acc: accuracy hint, one-step error on the frozen linearisation accumulated over one period "
+          f"{rep.accuracy_period:.3g} of the fastest mode of J <= {ACCURACY_TARGET:g} relative")
+    print(f"  forcing: explicit time dependence (e.g. sin(w t)) is not visible in J; to resolve an angular "
+          f"frequency w to the same accuracy with {rep.method} also take h <= {rep.forcing_resolution:.3g} / w")
+    print(f"  chosen: {rep.chosen}: {rep.reason}; accuracy hint h_acc = "
+          f"{_fmt_h(rep.chosen_candidate.h_accuracy, rep.chosen_candidate.h_accuracy_capped)}")
     for c in rep.candidates:
         print(f"    {c.name}: {c.split.reason}")
     for w in rep.warnings:
@@ -54,8 +61,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="stiffness analysis: candidate splits S, predicted stable steps, where the stiffness hides",
                        description="Build every split strategy (none, declared, structural, column, block, full), report the "
                        "largest eigenvalue moduli of S, J and J - S, block structure, and the predicted largest stable step "
-                       "of the method (spectral radius of the amplification matrix vs the exact flow, worst case over J sampled "
-                       "along a short preliminary run); choose the best (what --split auto uses) and warn about stiff modes "
+                       "of the method (a linear-stability bound: spectral radius of the amplification matrix vs the exact flow, "
+                       "worst case over J sampled along a short preliminary run) with an accuracy hint h_acc (one-step error "
+                       "on the frozen linearisation <= 1e-3 per period of the fastest mode of J; forcing frequencies are not "
+                       "in J: h <= kappa / w); choose the best (what --split auto uses) and warn about stiff modes "
                        "the declared split does not capture.")
     add_model_args(p)
     p.add_argument("--method", default="heerk4", help="integration method whose stability is predicted (default heerk4)")

@@ -1,4 +1,4 @@
-"""Python-form model files: tests/data/two_tanks.py (SubmodelBuilder + System.couple)
+"""Python-form model files: tests/data/two_tanks.py (ModelBuilder)
 loads into the same system as models/water_tanks.toml."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symdae.analysis.structure import check
+from symdae.analysis.structure import check, reduced_rhs
 from symdae.errors import ModelError, ParameterError
 from symdae.model.builder import ModelBuilder
 from symdae.model.loader import load
@@ -40,7 +40,7 @@ def test_python_form_equals_toml(overrides: dict[str, float]) -> None:
     for t, x, y in _points():
         np.testing.assert_allclose(py.rhs(t, x, y), toml.rhs(t, x, y), rtol=1e-15, atol=1e-15)
         np.testing.assert_allclose(py.outputs(t, x, y), toml.outputs(t, x, y), rtol=1e-15, atol=1e-15)
-        np.testing.assert_allclose(py.reduced_rhs(t, x), toml.reduced_rhs(t, x), rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(reduced_rhs(py, t, x), reduced_rhs(toml, t, x), rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(np.array(py.jac_g_y(t, x, y)), np.array(toml.jac_g_y(t, x, y)))
 
 
@@ -49,7 +49,7 @@ def test_overrides_reach_build() -> None:
     assert s.parameters["alpha"] == 0.2 and s.parameters["beta"] == 0.3
     np.testing.assert_array_equal(s.x0, [4.0, 0.5])
     # x1' = (beta*alpha - alpha) x1 at y = G(x).
-    np.testing.assert_allclose(s.reduced_rhs(0.0, np.array([1.0, 0.0])), [0.3 * 0.2 - 0.2, 0.2 - 0.3 * 0.2], rtol=1e-15)
+    np.testing.assert_allclose(reduced_rhs(s, 0.0, np.array([1.0, 0.0])), [0.3 * 0.2 - 0.2, 0.2 - 0.3 * 0.2], rtol=1e-15)
 
 
 def test_with_parameters_on_python_form() -> None:

@@ -44,9 +44,11 @@ fastest mode of ``J``, stays below ``ACCURACY_TARGET = 1e-3`` relative for every
 with the method's exact one-step matrix ``R(h)`` for the split (as above).  Modes that
 ``S`` captures contribute almost nothing to ``e(h)``; for a mode ``lambda`` treated
 explicitly ``e(h) ~ C (h |lambda|)^(p+1)`` (``p`` the method's order), which is what
-``e(h)`` measures exactly instead of guessing ``C``.  ``h_acc`` is searched on the
-trial grid of ``h_max`` below ``h_max`` and refined by bisection; it equals ``h_max``
-(``h_acc_capped``) when ``J`` does not limit it (``S = J`` is integrated exactly).
+``e(h)`` measures exactly instead of guessing ``C``.  ``h_acc`` is searched on a
+logarithmic grid (``GRID_PER_DECADE`` points per decade from ``0.05 / rho(J)`` up to
+``h_max``: accuracy beyond the stability bound is moot) and refined by bisection to 5 %;
+it equals ``h_max`` (``h_accuracy_capped``) when ``J`` does not limit it (``S = J`` is
+integrated exactly).
 
 Explicit time dependence (a forcing ``sin(w t)``) is not visible in ``J``.  It sits in
 ``fbar`` and is integrated like an explicitly treated oscillatory mode ``lambda = i w``
@@ -86,9 +88,16 @@ from symdae.analysis.split import CANDIDATES, Split, make_split, reduced_jacobia
 from symdae.analysis.structure import newton_outputs, output_sensitivity, reduced_jacobian
 from symdae.errors import SplitError, SymdaeError
 from symdae.methods import Method, get_method
-from symdae.methods.tableau import Coefficients
-from symdae.methods.stability import CoefficientCache, excess_growth, max_stable_step, stability_function, step_matrix
+from symdae.methods.stability import (
+    DIAG_COND_LIMIT,
+    CoefficientCache,
+    excess_growth,
+    max_stable_step,
+    stability_function,
+    step_matrix,
+)
 from symdae.methods.stability import spectral_radius as _rho
+from symdae.methods.tableau import Coefficients
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
@@ -301,7 +310,7 @@ class _Flow:
         lam, V = np.linalg.eig(J)
         with np.errstate(all="ignore"):
             cond = np.linalg.cond(V)
-        self.eig = (lam, V, np.linalg.inv(V)) if np.isfinite(cond) and cond < 1e6 else None
+        self.eig = (lam, V, np.linalg.inv(V)) if np.isfinite(cond) and cond < DIAG_COND_LIMIT else None
 
     def __call__(self, h: float) -> np.ndarray:
         if self.eig is None:

@@ -26,7 +26,8 @@ import casadi as ca
 
 from symdae.errors import ModelError, ParameterError, SymdaeError
 from symdae.model.expr import Location, parse, resolve_definitions
-from symdae.model.submodel import SubmodelBuilder, check_name, check_value
+from symdae.model.builder import ModelBuilder
+from symdae.model.submodel import check_name, check_value
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
@@ -37,13 +38,22 @@ _SUBMODEL_KEYS = {"states", "inputs", "outputs", "der", "parameters", "define", 
 PARAM_LIMIT = 1e100
 
 
-def load(path: str | Path, **overrides: float) -> System:
+#: Where overrides come from by default, for error messages ("unknown parameter 'k' in ...").
+KEYWORD_ORIGIN = "the keyword arguments of load()"
+
+
+def load(path: str | Path, origin: str = KEYWORD_ORIGIN, /, **overrides: float) -> System:
     """Load a model file.
 
     Parameters
     ----------
     path
-        A ``.toml`` or ``.py`` model file.
+        A ``.toml`` or ``.py`` model file. Error messages and ``System.source`` show it as
+        given (a relative path stays relative; a Python model file's ``__file__`` is it too).
+    origin
+        Where ``overrides`` come from, as error messages name it: the keyword arguments of
+        ``load`` by default, ``"--set"`` from the CLI. Positional-only, so a model
+        parameter may be called ``origin``.
     **overrides
         Parameter values replacing the file's defaults, by global name (``Ks=3e6``);
         a bare local name is accepted when unambiguous.
@@ -57,9 +67,9 @@ def load(path: str | Path, **overrides: float) -> System:
     if not p.is_file():
         raise ModelError(f"{path}: model file not found")
     if p.suffix == ".toml":
-        system = _load_toml(p, overrides)
+        system = _load_toml(p, overrides, origin)
     elif p.suffix == ".py":
-        system = _load_python(p, overrides)
+        system = _load_python(p, overrides, origin)
     else:
         raise ModelError(f"{path}: unknown model file type '{p.suffix}' (expected .toml or .py)")
     log.info("loaded %s", system.describe())
@@ -67,7 +77,7 @@ def load(path: str | Path, **overrides: float) -> System:
 
 
 # --------------------------------------------------------------------------- TOML
-def _load_toml(path: Path, overrides: Mapping[str, float]) -> System:
+def _load_toml(path: Path, overrides: Mapping[str, float], origin: str) -> System:
     src = str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -88,7 +98,6 @@ def _load_toml(path: Path, overrides: Mapping[str, float]) -> System:
         raise ModelError(f"{src}, field 'model.description': must be a string")
     _unknown_keys(meta, {"name", "t0", "description"}, src, "model")
 
-    t = ca.SX.sym("t")
     global_params = _parameters(_table(doc.get("parameters", {}), src, "parameters"), src, "parameters")
     local_params = {}
     subs_doc = _table(doc.get("submodels", {}), src, "submodels")
@@ -98,29 +107,29 @@ def _load_toml(path: Path, overrides: Mapping[str, float]) -> System:
         sd = _table(sdoc, src, f"submodels.{sname}")
         for k, v in _parameters(_table(sd.get("parameters", {}), src, f"submodels.{sname}.parameters"), src, f"submodels.{sname}.parameters").items():
             local_params[f"{sname}.{k}"] = v
-    values = _apply_overrides(src, {**global_params, **local_params}, overrides)
-    shared = {k: ca.SX.sym(k) for k in global_params}
-
-    submodels = [
-        _submodel(src, sname, _table(sdoc, src, f"submodels.{sname}"), t, shared, values)
-        for sname, sdoc in subs_doc.items()
-    ]
+    values = _apply_overrides(src, {**global_params, **local_params}, overrides, origin)
+    model = ModelBuilder(name, source=src, t0=t0, description=description)
+    for gname in global_params:
+        model.parameter(gname, values[gname])
+    for sname, sdoc in subs_doc.items():
+        _submodel(model, sname, _table(sdoc, src, f"submodels.{sname}"), values)
     conns = _table(doc.get("connections", {}), src, "connections")
     for k, v in conns.items():
         if not isinstance(v, str):
             raise ModelError(f"{src}, field 'connections.\"{k}\"': expected an output name string, got {type(v).__name__}")
-    return System.couple(name, submodels, conns, t0=t0, source=src, description=description)
+    return model.build(conns)
 
 
-def _submodel(src: str, sname: str, sd: Mapping[str, Any], t: ca.SX, shared: Mapping[str, ca.SX], values: Mapping[str, float]) -> Any:
+def _submodel(model: ModelBuilder, sname: str, sd: Mapping[str, Any], values: Mapping[str, float]) -> None:
+    """Declare submodel ``sname`` of a TOML file in ``model`` (built with the others by ``model.build``)."""
+    src = model.source
+    shared = model.parameters
     where_sub = f"{src}, submodel '{sname}'"
     _unknown_keys(sd, _SUBMODEL_KEYS, src, f"submodels.{sname}")
     if not isinstance(sd.get("description", ""), str):
         raise ModelError(f"{src}, submodel '{sname}', field 'submodels.{sname}.description': must be a string, got {type(sd['description']).__name__}")
-    b = SubmodelBuilder(sname, t=t, source=src)
-    symbols: dict[str, ca.SX] = {"t": t}
-    for gname, sym in shared.items():
-        symbols[gname] = b.parameter(gname, values[gname], shared=True, symbol=sym)
+    b = model.submodel(sname)
+    symbols: dict[str, ca.SX] = {"t": model.t, **shared}
     for local in _table(sd.get("parameters", {}), src, f"submodels.{sname}.parameters"):
         if local in shared:
             raise ModelError(f"{where_sub}, field 'parameters.{local}': '{local}' is already a global parameter")
@@ -156,7 +165,6 @@ def _submodel(src: str, sname: str, sd: Mapping[str, Any], t: ca.SX, shared: Map
         b.output(y, parse(expr, symbols, loc(f"outputs.{y}")))
     if "S" in sd:
         b.stiff_part(parse(sd["S"], symbols, loc("S")))
-    return b.build()
 
 
 def _table(value: object, src: str, key: str) -> Mapping[str, Any]:
@@ -182,29 +190,30 @@ def _parameters(table: Mapping[str, Any], src: str, key: str) -> dict[str, float
     return out
 
 
-def _apply_overrides(src: str, defaults: Mapping[str, float], overrides: Mapping[str, float]) -> dict[str, float]:
+def _apply_overrides(src: str, defaults: Mapping[str, float], overrides: Mapping[str, float], origin: str) -> dict[str, float]:
     values = dict(defaults)
     for key, value in overrides.items():
         matches = [key] if key in defaults else [p for p in defaults if p.rsplit(".", 1)[-1] == key]
         if not matches:
-            raise ParameterError(f"{src}: unknown parameter '{key}' in --set (parameters: {', '.join(defaults) or 'none'})")
+            raise ParameterError(f"{src}: unknown parameter '{key}' in {origin} (parameters: {', '.join(defaults) or 'none'})")
         if len(matches) > 1:
             raise ParameterError(f"{src}: parameter '{key}' is ambiguous ({', '.join(matches)}); use the full name")
         try:
-            values[matches[0]] = check_value(value, f"parameter '{key}'", f"{src}, --set", limit=PARAM_LIMIT)
+            values[matches[0]] = check_value(value, f"parameter '{key}'", f"{src}, {origin}", limit=PARAM_LIMIT)
         except ModelError as exc:
             raise ParameterError(str(exc)) from None
     return values
 
 
 # --------------------------------------------------------------------------- Python
-def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
+def _load_python(path: Path, overrides: Mapping[str, float], origin: str) -> System:
     src = str(path)
     mod_name = f"symdae_model_{abs(hash(path.resolve()))}"
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
         raise ModelError(f"{src}: cannot import as a Python module")
     module = importlib.util.module_from_spec(spec)
+    module.__file__ = src  # the path as the user gave it: models pass it on as source=__file__
     try:
         sys.modules[mod_name] = module
         spec.loader.exec_module(module)
@@ -221,7 +230,7 @@ def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
         raise ModelError(f"{src}: a Python model file must define a function build(**params) -> System")
     for key, value in overrides.items():
         try:
-            check_value(value, f"parameter '{key}'", f"{src}, --set", limit=PARAM_LIMIT)
+            check_value(value, f"parameter '{key}'", f"{src}, {origin}", limit=PARAM_LIMIT)
         except ModelError as exc:
             raise ParameterError(str(exc)) from None
     params = inspect.signature(build).parameters
@@ -229,7 +238,7 @@ def _load_python(path: Path, overrides: Mapping[str, float]) -> System:
     for key in overrides:
         if key not in params and not accepts_any:
             known = ", ".join(k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL)
-            raise ParameterError(f"{src}: unknown parameter '{key}' in --set (build() accepts: {known or 'none'})")
+            raise ParameterError(f"{src}: unknown parameter '{key}' in {origin} (build() accepts: {known or 'none'})")
     try:
         system = build(**overrides)
     except SymdaeError:

@@ -39,7 +39,7 @@ def measure(method: str, h: float, until: float, ref_until: float, repeats: int,
     st = runs[0].stats
     return {
         "method": method,
-        "canonical": runs[0].method,
+        "canonical": runs[0].tableau,
         "Ks": ks,
         "h": h,
         "steps": st.steps,

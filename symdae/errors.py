@@ -9,6 +9,8 @@ them programmatically.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
@@ -42,6 +44,43 @@ class SplitError(SymdaeError):
 
 class MethodError(SymdaeError):
     """An unknown integration method or invalid method settings."""
+
+
+class LimitError(MethodError):
+    """A run would exceed a documented size limit (steps, stored output); ``force`` lifts it."""
+
+
+class OutputError(SymdaeError):
+    """An output path cannot be written: missing or unwritable folder, unknown file type."""
+
+
+class OptionalDependencyError(SymdaeError, ImportError):
+    """A feature needs an optional package that is not installed."""
+
+
+class UnknownVariableError(SymdaeError, KeyError):
+    """A variable name that is neither a state nor an output (a ``KeyError`` too).
+
+    Parameters
+    ----------
+    name
+        The unknown name.
+    known
+        The valid names; the message lists the closest matches, then all of them.
+    where
+        What asked for the name (``"--vars"``), prefixed to the message.
+    """
+
+    def __init__(self, name: str, known: Sequence[str], where: str = "") -> None:
+        close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+        hint = f"did you mean {', '.join(close)}? " if close else ""
+        prefix = f"{where}: " if where else ""
+        super().__init__(f"{prefix}unknown variable '{name}' ({hint}variables: {', '.join(known)})")
+        self.name = name
+
+    def __str__(self) -> str:
+        # KeyError quotes its argument; keep the one-line message as written.
+        return str(self.args[0])
 
 
 class CodegenError(SymdaeError):

@@ -20,7 +20,9 @@ from symdae.analysis.structure import newton_outputs, output_structure
 from symdae.codegen.build import build_library, has_compiler
 from symdae.errors import MethodError, SolverError, SymdaeError
 from symdae.methods import Method, get_method
+from symdae.methods.registry import requested_name
 from symdae.model.system import System
+from symdae.runtime.limits import check_run_size
 from symdae.runtime.plan import Plan, solver_error
 from symdae.solution import Solution, Stats
 
@@ -66,6 +68,7 @@ def make_plan(
     newton_tol: float | None = None,
     newton_max_iter: int = 20,
     stiff_param: str | None = None,
+    force: bool = False,
 ) -> Plan:
     """Validate a run request and compute everything the backends need."""
     m = method if isinstance(method, Method) else get_method(method)
@@ -80,6 +83,7 @@ def make_plan(
         log.warning("(until - t0) / step is not an integer: running %d steps, ending at t = %.12g", n_steps, t0 + n_steps * h)
     if int(every) < 1:
         raise MethodError(f"every must be a positive integer, got {every}")
+    check_run_size(n_steps, int(every), system.n_x, system.n_y, force)
     if newton_max_iter < 1:
         raise MethodError(f"newton_max_iter must be >= 1, got {newton_max_iter}")
     sp = resolve_split(system, m, split, stiff_param)
@@ -150,6 +154,7 @@ def simulate(
     newton_max_iter: int = 20,
     progress: Callable[[int, int], None] | None = None,
     stiff_param: str | None = None,
+    force: bool = False,
 ) -> Solution:
     """Integrate a system with a fixed-step half-explicit (exponential) RK method.
 
@@ -180,6 +185,8 @@ def simulate(
         Called as ``progress(steps_done, steps_total)`` during the run.
     stiff_param
         Stiffness parameter of the ``column`` split (and of ``auto``'s column candidate).
+    force
+        Run even above the size limits of :mod:`symdae.runtime.limits` (steps, stored output).
 
     Returns
     -------
@@ -190,12 +197,12 @@ def simulate(
     SolverError
         Divergence or Newton failure (step, time and worst variable in ``.info``).
     MethodError, SplitError
-        Bad settings.
+        Bad settings (:class:`~symdae.errors.LimitError`, a ``MethodError``: a run above the size limits).
     """
     if backend not in BACKENDS:
         raise SymdaeError(f"unknown backend '{backend}' (choose from: {', '.join(BACKENDS)})")
     t_setup = time.perf_counter()
-    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param)
+    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param, force)
     if backend == "compiled" and not has_compiler():
         log.warning("no C compiler found (set CC or install gcc): using the python reference backend")
         backend = "python"
@@ -232,11 +239,12 @@ def simulate(
         x_names=system.x_names,
         y_names=system.y_names,
         stats=stats,
-        method=plan.method.name,
+        method=requested_name(method),
         step=plan.h,
         split=plan.split.name,
         backend=backend,
         parameters=dict(system.parameters),
+        tableau=plan.method.name,
     )
 
 

@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from symdae.errors import SymdaeError
+from symdae.errors import OptionalDependencyError, UnknownVariableError
+from symdae.fileio import atomic_output, check_output_file
+
+if TYPE_CHECKING:
+    import pandas
+    import xarray
+
+#: File types :meth:`Solution.save` writes.
+SAVE_SUFFIXES = (".csv", ".npz")
 
 
 @dataclass(frozen=True)
@@ -46,8 +53,18 @@ class Solution:
         Global names of the columns.
     stats
         Work counters.
-    method, step, split, backend
+    method
+        The method as the user asked for it (``heerk4``).
+    step, split, backend
         How it was computed.
+    parameters
+        Parameter values of the model.
+    tableau
+        The canonical name of the method's tableau (``hochost4``); empty when unknown.
+
+    ``sol[name]`` is the column of a state or output by global name (or ``t``); an
+    unknown name raises :class:`~symdae.errors.UnknownVariableError`, a ``KeyError``.
+    ``name in sol`` tells whether ``sol[name]`` exists.
     """
 
     t: np.ndarray
@@ -61,25 +78,51 @@ class Solution:
     split: str
     backend: str
     parameters: Mapping[str, float] = field(default_factory=dict)
+    tableau: str = ""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every column name: ``t``, then the states, then the outputs."""
+        return ("t", *self.x_names, *self.y_names)
+
+    @property
+    def method_label(self) -> str:
+        """``heerk4 (hochost4)``: the requested method with its tableau when they differ."""
+        return f"{self.method} ({self.tableau})" if self.tableau and self.tableau != self.method else self.method
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and name in self.names
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """Column of a state or output by global name (``sol['blades.phi1']``)."""
+        """Column of a state or output by global name (``sol['blades.phi1']``).
+
+        Raises
+        ------
+        UnknownVariableError
+            (a ``KeyError``) naming the close matches and all names.
+        """
         if name == "t":
             return self.t
         if name in self.x_names:
             return self.x[:, self.x_names.index(name)]
         if name in self.y_names:
             return self.y[:, self.y_names.index(name)]
-        raise SymdaeError(f"unknown variable '{name}' (states: {', '.join(self.x_names)}; outputs: {', '.join(self.y_names)})")
+        raise UnknownVariableError(str(name), self.names)
 
     @property
     def final_x(self) -> dict[str, float]:
         return dict(zip(self.x_names, self.x[-1].tolist(), strict=True))
 
+    def _attrs(self) -> dict[str, object]:
+        """How the solution was computed, for the ``attrs`` of pandas/xarray objects."""
+        return {"method": self.method, "tableau": self.tableau, "step": self.step, "split": self.split,
+                "backend": self.backend, "parameters": dict(self.parameters)}
+
     def summary(self) -> dict[str, object]:
         """JSON-ready summary (``symdae simulate --json``)."""
         return {
             "method": self.method,
+            "tableau": self.tableau,
             "step": self.step,
             "split": self.split,
             "backend": self.backend,
@@ -90,27 +133,86 @@ class Solution:
             "final_x": self.final_x,
         }
 
+    def _columns(self, variables: Sequence[str] | None) -> list[str]:
+        """The state and output names to export: ``variables`` (checked; ``t`` dropped) or all."""
+        if variables is None:
+            return [*self.x_names, *self.y_names]
+        for v in variables:
+            if v not in self:
+                raise UnknownVariableError(v, self.names)
+        return [v for v in variables if v != "t"]
+
     def save(self, path: str | Path, variables: Sequence[str] | None = None) -> Path:
-        """Write CSV (header ``t,<x names>,<y names>``) or NPZ, atomically.
+        """Write CSV (header ``t,<names>``) or NPZ (``names``, ``data``, ``summary``), atomically.
+
+        Parameters
+        ----------
+        path
+            Ends in ``.csv`` or ``.npz``; its folder must exist.
+        variables
+            The states and outputs to write, in this order (default: all states, then all
+            outputs); ``t`` is always the first column.
 
         The file is written under a temporary name in the same folder and renamed, so a
-        failed or interrupted run never leaves a partial file under the requested name.
+        failed or interrupted run never leaves a partial file under the requested name;
+        it gets the permissions of any new file under the umask.
+
+        Raises
+        ------
+        OutputError
+            Unknown suffix, missing or unwritable folder.
+        UnknownVariableError
+            A name in ``variables`` is not a state or output.
         """
-        p = Path(path)
-        suffix = p.suffix.lower()
-        if suffix not in (".csv", ".npz"):
-            raise SymdaeError(f"{path}: output must end in .csv or .npz")
-        names = ["t", *self.x_names, *self.y_names] if variables is None else ["t", *variables]
+        p = check_output_file(path, "output file", SAVE_SUFFIXES)
+        names = ["t", *self._columns(variables)]
         cols = np.column_stack([self[n] for n in names])
-        fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                if suffix == ".csv":
-                    np.savetxt(fh, cols, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-                else:
-                    np.savez(fh, names=np.array(names), data=cols, summary=json.dumps(self.summary()))
-            os.replace(tmp, p)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_output(p) as tmp, open(tmp, "wb") as fh:
+            if p.suffix.lower() == ".csv":
+                np.savetxt(fh, cols, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+            else:
+                np.savez(fh, names=np.array(names), data=cols, summary=json.dumps(self.summary()))
         return p
+
+    def to_pandas(self, variables: Sequence[str] | None = None) -> pandas.DataFrame:
+        """The trajectory as a ``pandas.DataFrame`` (needs the ``pandas`` extra).
+
+        Columns are the global names (``variables``, default all states then outputs), the
+        index is ``t``; ``df.attrs`` holds method, tableau, step, split, backend and
+        parameters.
+
+        Raises
+        ------
+        OptionalDependencyError
+            pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise OptionalDependencyError("Solution.to_pandas needs pandas: pip install 'symdae[pandas]'") from None
+        names = self._columns(variables)
+        df = pd.DataFrame({n: self[n] for n in names}, index=pd.Index(self.t, name="t"))
+        df.attrs.update(self._attrs())
+        return df
+
+    def to_xarray(self, variables: Sequence[str] | None = None) -> xarray.Dataset:
+        """The trajectory as an ``xarray.Dataset`` (needs the ``xarray`` extra).
+
+        One data variable per global name (``variables``, default all states then outputs)
+        on the coordinate ``t``; ``ds.attrs`` holds method, tableau, step, split and backend
+        and one ``parameter <name>`` entry per parameter (flat, so ``to_netcdf`` works).
+
+        Raises
+        ------
+        OptionalDependencyError
+            xarray is not installed.
+        """
+        try:
+            import xarray as xr
+        except ImportError:
+            raise OptionalDependencyError("Solution.to_xarray needs xarray: pip install 'symdae[xarray]'") from None
+        attrs = self._attrs()
+        parameters = attrs.pop("parameters")
+        attrs.update({f"parameter {k}": v for k, v in parameters.items()})
+        names = self._columns(variables)
+        return xr.Dataset({n: ("t", self[n]) for n in names}, coords={"t": self.t}, attrs=attrs)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 from collections.abc import Sequence
 
@@ -20,8 +21,21 @@ from symdae.errors import SolverError, SymdaeError
 log = logging.getLogger("symdae")
 
 
+#: What argparse must read as a (negative) number, not as an option: ``-1e-3``, ``-.5``,
+#: ``-inf``, ``-nan``.  argparse's own pattern knows only ``-1`` and ``-1.5``.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
-    """Argument errors in one line (plus a pointer to --help), exit code 2."""
+    """Argument errors in one line (plus a pointer to --help), exit code 2.
+
+    Negative numbers in any notation are values (``--step -1e-3`` reaches the type's check
+    "must be positive" instead of "expected one argument"); no option looks like a number.
+    """
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")

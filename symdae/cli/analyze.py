@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from symdae.cli.common import add_model_args, load_model, positive_float
+from symdae.cli.common import add_model_args, load_model, positive_float, positive_int
+from symdae.fileio import check_output_dir
 
 
 def _fmt_h(c) -> str:  # noqa: ANN001
@@ -16,6 +17,8 @@ def run(args: argparse.Namespace) -> int:
     """``symdae analyze``: compare the split strategies for a method and choose one."""
     from symdae.analysis.report import analyze
 
+    if args.plot:
+        check_output_dir(args.plot, "--plot")
     system = load_model(args)
     rep = analyze(system, method=args.method, stiff_param=args.stiff_param, samples=args.samples,
                   preliminary=args.preliminary, horizon=args.horizon)
@@ -60,9 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_model_args(p)
     p.add_argument("--method", default="heerk4", help="integration method whose stability is predicted (default heerk4)")
     p.add_argument("--stiff-param", default=None, metavar="NAME", help="stiffness parameter for the column split, e.g. Ks")
-    p.add_argument("--samples", type=int, default=5, help="number of Jacobian samples along the preliminary run (default 5)")
+    p.add_argument("--samples", type=positive_int, default=5, help="number of Jacobian samples along the preliminary run (default 5)")
     p.add_argument("--preliminary", type=positive_float, default=1.0, help="length of the preliminary run (default 1)")
     p.add_argument("--horizon", type=positive_float, default=10.0, help="run length the prediction is for (default 10)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="DIR", help="write spectra, rho(R(h)) and stability-region plots to DIR")
+    p.add_argument("--plot", metavar="DIR", help="write spectra, rho(R(h)) and stability-region plots to DIR (created if missing)")
     p.set_defaults(func=run)

@@ -82,6 +82,17 @@ def finite_float(text: str) -> float:
     return v
 
 
+def positive_int(text: str) -> int:
+    """A count >= 1, also written as an integral float (``--every 1e3``)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not math.isfinite(v) or v < 1 or v != int(v):
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got '{text}'")
+    return int(v)
+
+
 def add_model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", help="model file (.toml or .py)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a parameter (repeatable), e.g. --set Ks=3e5")

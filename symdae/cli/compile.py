@@ -8,13 +8,15 @@ import time
 
 from symdae.cli.common import add_model_args, finite_float, load_model, positive_float
 from symdae.errors import MethodError
+from symdae.fileio import check_output_dir
 
 
 def run_compile(args: argparse.Namespace) -> int:
     """Build (or reuse) ``generated/<model>-<hash>/``; validate method/step/split if given."""
-    from symdae.codegen.build import build_library
+    from symdae.codegen.build import build_library, default_root
     from symdae.simulate import make_plan
 
+    check_output_dir(default_root(), "build folder ($SYMDAE_GENERATED, default ./generated)")
     system = load_model(args)
     plan = make_plan(system, args.method, args.step, system.t0 + args.step, args.split)
     t0 = time.perf_counter()
@@ -35,10 +37,12 @@ def run_export(args: argparse.Namespace) -> int:
     from symdae.codegen.export import export_bundle, write_bundle
     from symdae.simulate import make_plan
 
+    check_output_dir(args.output, "--output")
     system = load_model(args)
     if args.until <= system.t0:
         raise MethodError(f"--until {args.until:g} must be after the start time t0 = {system.t0:g}")
-    plan = make_plan(system, args.method, args.step, args.until, args.split)
+    # The bundle stores nothing: the run-size limits of simulate do not apply.
+    plan = make_plan(system, args.method, args.step, args.until, args.split, force=True)
     files = export_bundle(plan, t_end=args.until)
     out = write_bundle(files, args.output)
     print(f"{system.name}: wrote {len(files)} files to {out} ({plan.method.name}, h = {plan.h:g}, split {plan.split.name})")
@@ -65,6 +69,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Write a C bundle that builds with 'make' using only a C compiler and libm.")
     add_model_args(p)
     _method_args(p)
-    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("-o", "--output", required=True, help="output folder (created if missing)")
     p.add_argument("--until", type=finite_float, default=10.0, help="default end time of the example main.c (default 10)")
     p.set_defaults(func=run_export)

@@ -5,33 +5,48 @@ from __future__ import annotations
 import argparse
 import json
 
-from symdae.cli.common import ProgressBar, add_model_args, finite_float, load_model, positive_float
-from symdae.errors import SymdaeError
+from symdae.cli.common import ProgressBar, add_model_args, finite_float, load_model, positive_float, positive_int
+from symdae.errors import UnknownVariableError
+from symdae.fileio import check_output_file
+from symdae.model.system import System
+from symdae.runtime.limits import MAX_STEPS, MAX_STORED_BYTES
+from symdae.solution import SAVE_SUFFIXES
+
+
+def _variables(text: str | None, system: System) -> list[str] | None:
+    """The ``--vars`` selection, checked against the model's states and outputs."""
+    variables = [v.strip() for v in text.split(",") if v.strip()] if text else None
+    for v in variables or []:
+        if v not in system.x_index and v not in system.y_index:
+            raise UnknownVariableError(v, (*system.x_names, *system.y_names), where="--vars")
+    return variables
 
 
 def run(args: argparse.Namespace) -> int:
     """``symdae simulate``: integrate, optionally write CSV/NPZ, a plot and a JSON summary."""
     from symdae.simulate import simulate
 
+    if args.out:
+        check_output_file(args.out, "--out", SAVE_SUFFIXES)
+    if args.plot:
+        from symdae import plotting  # matplotlib only when a plot is asked for
+
+        check_output_file(args.plot, "--plot", plotting.PLOT_SUFFIXES)
     system = load_model(args)
-    variables = [v.strip() for v in args.vars.split(",") if v.strip()] if args.vars else None
-    for v in variables or []:
-        if v not in system.x_index and v not in system.y_index:
-            raise SymdaeError(f"--vars: unknown variable '{v}' (states: {', '.join(system.x_names)}; outputs: {', '.join(system.y_names)})")
+    variables = _variables(args.vars, system)
     with ProgressBar(args.quiet) as progress:
         sol = simulate(system, method=args.method, step=args.step, until=args.until, split=args.split,
-                       backend=args.backend, every=args.every, progress=progress, stiff_param=args.stiff_param)
+                       backend=args.backend, every=args.every, progress=progress, stiff_param=args.stiff_param,
+                       force=args.force)
     if args.out:
-        sol.save(args.out)
+        sol.save(args.out, variables)
     if args.plot:
-        from symdae.plotting import plot_solution
-
-        plot_solution(sol, args.plot, variables)
+        plotting.plot_solution(sol, args.plot, variables)
     if args.json:
         print(json.dumps(sol.summary(), indent=2))
         return 0
     st = sol.stats
-    print(f"{system.name}: {sol.method} (split {sol.split}, backend {sol.backend}), h = {sol.step:g}, "
+    print(f"{system.name}: {sol.method_label} (split {sol.split}, backend {sol.backend}), h = {sol.step:g}, "
           f"t = {sol.t[0]:g} .. {sol.t[-1]:g}")
     print(f"  {st.steps} steps, {st.stages} stages, {st.newton_iterations} Newton iterations "
           f"({st.newton_iterations / max(st.stages, 1):.2f} per stage), {st.f_evaluations} f and {st.g_evaluations} g evaluations")
@@ -60,10 +75,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stiff-param", default=None, metavar="NAME", help="stiffness parameter of the column split, e.g. Ks")
     p.add_argument("--backend", default="compiled", choices=["compiled", "python"],
                    help="compiled (generated C, default; cached under generated/) or python (NumPy reference)")
-    p.add_argument("--every", type=int, default=1, help="store every k-th grid point (default 1)")
-    p.add_argument("--out", help="write the trajectory to a .csv or .npz file")
-    p.add_argument("--plot", help="write a PNG plot of --vars (default: the first states)")
-    p.add_argument("--vars", help="comma-separated global names to plot/print, e.g. blades.phi1,blades.phi2")
+    p.add_argument("--every", type=positive_int, default=1, help="store every k-th grid point (default 1)")
+    p.add_argument("--force", action="store_true",
+                   help=f"run even above the limits of {MAX_STEPS:.0e} steps and {MAX_STORED_BYTES / 2**30:g} GiB "
+                   "of stored output")
+    p.add_argument("--out", help="write t and the --vars (default: all states and outputs) to a .csv or .npz file "
+                   "(its folder must exist)")
+    p.add_argument("--plot", help="write a .png, .pdf or .svg plot of the --vars (default: the first 8 states), "
+                   "one panel per group of similar scale")
+    p.add_argument("--vars", help="comma-separated global names of states/outputs to print, write with --out and plot, "
+                   "e.g. blades.phi1,blades.phi2")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

@@ -35,6 +35,7 @@ from symdae.analysis.structure import Structure, output_structure
 from symdae.codegen.emit import model_sources, stepper_sources
 from symdae.codegen.functions import model_functions
 from symdae.errors import BuildError
+from symdae.fileio import default_mode
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
@@ -154,6 +155,7 @@ def build_library(system: System, structure: Structure | None = None, root: Path
             **(dict(extra_manifest) if extra_manifest else {}),
         }
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True), encoding="utf-8")
+        os.chmod(tmp, default_mode(directory=True))  # mkdtemp's 0700 would survive the rename
         _install(tmp, final, digest)
     finally:
         if tmp.exists():

@@ -56,6 +56,27 @@ def _build_index(methods: tuple[Method, ...]) -> dict[str, Method]:
 _INDEX: dict[str, Method] = _build_index(_METHODS)
 
 
+def _key(name: str) -> str:
+    return name.strip().lower()
+
+
+def requested_name(method: str | Method) -> str:
+    """The name a run was asked for, as shown to the user (``heerk4``, not ``hochost4``).
+
+    Parameters
+    ----------
+    method : str or Method
+        What was passed to :func:`get_method` or ``simulate``.
+
+    Returns
+    -------
+    str
+        The name normalised as the look-up does (stripped, lower case); for a
+        :class:`Method` object its ``herkN``/``heerkN`` name, else its canonical name.
+    """
+    return _user_name(method) if isinstance(method, Method) else _key(method)
+
+
 def get_method(name: str) -> Method:
     """Look up a method by user-facing name, canonical name or alias (case-insensitive).
 
@@ -74,7 +95,7 @@ def get_method(name: str) -> Method:
         If the name is unknown (the message lists the valid names) or an ``etd2_c2``
         parameter is invalid.
     """
-    key = name.strip().lower()
+    key = _key(name)
     if key in _INDEX:
         return _INDEX[key]
     family = _C2_FAMILY.fullmatch(key)

@@ -30,7 +30,7 @@ def test_csv_has_header_and_one_row_per_grid_point(tmp_path, capsys, backend):
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     assert data.shape == (11, 5)
     np.testing.assert_allclose(data[:, 0], np.linspace(0, 1, 11), atol=1e-15)
-    assert not list(tmp_path.glob(".*tmp"))
+    assert not list(tmp_path.glob(".*"))
 
 
 def test_npz_and_plot(tmp_path, capsys):

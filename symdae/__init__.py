@@ -20,12 +20,16 @@ from symdae.errors import (
     CouplingError,
     ExpressionError,
     IndexError1,
+    LimitError,
     MethodError,
     ModelError,
+    OptionalDependencyError,
+    OutputError,
     ParameterError,
     SolverError,
     SplitError,
     SymdaeError,
+    UnknownVariableError,
 )
 
 from symdae.analysis.structure import check
@@ -48,11 +52,15 @@ __all__ = [
     "CouplingError",
     "ExpressionError",
     "IndexError1",
+    "LimitError",
     "MethodError",
     "ModelError",
+    "OptionalDependencyError",
+    "OutputError",
     "ParameterError",
     "SolverError",
     "SplitError",
     "SymdaeError",
+    "UnknownVariableError",
     "__version__",
 ]

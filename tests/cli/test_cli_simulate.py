@@ -37,8 +37,8 @@ def test_npz_and_plot(tmp_path, capsys):
     npz, png = tmp_path / "run.npz", tmp_path / "run.png"
     assert main(["simulate", TANKS, "--step", "0.1", "--until", "1", "--out", str(npz), "--plot", str(png), "--vars", "tank1.x,tank2.y"]) == 0
     with np.load(npz) as f:
-        assert list(f["names"])[:3] == ["t", "tank1.x", "tank2.x"]
-        assert f["data"].shape == (11, 5)
+        assert list(f["names"]) == ["t", "tank1.x", "tank2.y"]  # --vars selects the columns too
+        assert f["data"].shape == (11, 3)
         assert json.loads(str(f["summary"]))["steps"] == 10
     assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from symdae.errors import OptionalDependencyError, UnknownVariableError
 from symdae.fileio import atomic_output, check_output_file
+from symdae.methods.registry import method_label
 
 if TYPE_CHECKING:
     import pandas
@@ -88,7 +89,7 @@ class Solution:
     @property
     def method_label(self) -> str:
         """``heerk4 (hochost4)``: the requested method with its tableau when they differ."""
-        return f"{self.method} ({self.tableau})" if self.tableau and self.tableau != self.method else self.method
+        return method_label(self.method, self.tableau)
 
     def __contains__(self, name: object) -> bool:
         return isinstance(name, str) and name in self.names

@@ -9,6 +9,7 @@ import time
 from symdae.cli.common import add_model_args, finite_float, load_model, positive_float
 from symdae.errors import MethodError
 from symdae.fileio import check_output_dir
+from symdae.methods.registry import method_label, requested_name
 
 
 def run_compile(args: argparse.Namespace) -> int:
@@ -28,7 +29,8 @@ def run_compile(args: argparse.Namespace) -> int:
     state = "up to date, not rebuilt" if build.reused else "built"
     print(f"{system.name}: {state} in {dt:.2f} s -> {build.folder}")
     print(f"  library {build.library.name}, hash {build.manifest['hash'][:16]}, compiler: {build.manifest['compiler']}")
-    print(f"  method {plan.method.name}, step {plan.h:g}, split {plan.split.name} are run-time data for this library")
+    print(f"  method {method_label(requested_name(args.method), plan.method.name)}, step {plan.h:g}, "
+          f"split {plan.split.name} are run-time data for this library")
     return 0
 
 
@@ -45,7 +47,8 @@ def run_export(args: argparse.Namespace) -> int:
     plan = make_plan(system, args.method, args.step, args.until, args.split, force=True)
     files = export_bundle(plan, t_end=args.until)
     out = write_bundle(files, args.output)
-    print(f"{system.name}: wrote {len(files)} files to {out} ({plan.method.name}, h = {plan.h:g}, split {plan.split.name})")
+    print(f"{system.name}: wrote {len(files)} files to {out} ({method_label(requested_name(args.method), plan.method.name)}, "
+          f"h = {plan.h:g}, split {plan.split.name})")
     print(f"  build and run:  make -C {out} && {out}/{system.name}_sim {args.until:g} > run.csv")
     return 0
 

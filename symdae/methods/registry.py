@@ -77,6 +77,23 @@ def requested_name(method: str | Method) -> str:
     return _user_name(method) if isinstance(method, Method) else _key(method)
 
 
+def method_label(requested: str, tableau: str) -> str:
+    """``heerk4 (hochost4)``: the requested name with the tableau's when they differ.
+
+    Parameters
+    ----------
+    requested : str
+        The name as asked for (:func:`requested_name`).
+    tableau : str
+        The canonical name (``Method.name``); empty when unknown.
+
+    Returns
+    -------
+    str
+    """
+    return f"{requested} ({tableau})" if tableau and tableau != requested else requested
+
+
 def get_method(name: str) -> Method:
     """Look up a method by user-facing name, canonical name or alias (case-insensitive).
 

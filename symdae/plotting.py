@@ -97,7 +97,7 @@ def plot_solution(sol: Solution, path: str | Path, variables: Sequence[str] | No
         for n in group:
             ax.plot(sol.t, sol[n], label=n, lw=1.0)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8, ncols=2 if len(group) > 4 else 1)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     axes[-1, 0].set_xlabel("t")
     fig.suptitle(title or f"{sol.method_label}, h = {sol.step:g}, split = {sol.split}")
     fig.tight_layout()

@@ -20,8 +20,10 @@ from symdae.analysis.structure import newton_outputs, reduced_jacobian, structur
 from symdae.codegen.build import build_library, has_compiler
 from symdae.errors import MethodError, SolverError, SymdaeError
 from symdae.methods import Method, get_method
+from symdae.methods.registry import requested_name
 from symdae.model.system import System
 from symdae.runtime import compiled, reference
+from symdae.runtime.limits import check_run_size
 from symdae.runtime.plan import Plan, Segment, solver_error
 from symdae.solution import Solution, Stats
 
@@ -69,6 +71,7 @@ def make_plan(
     stiff_param: str | None = None,
     t0: float | None = None,
     x0: np.ndarray | None = None,
+    force: bool = False,
 ) -> Plan:
     """Validate a run request and compute everything the backends need.
 
@@ -93,6 +96,7 @@ def make_plan(
         h_last = 0.0
     if int(every) < 1:
         raise MethodError(f"every must be a positive integer, got {every}")
+    check_run_size(n_full + (1 if h_last else 0), int(every), system.n_x, system.n_y, force)
     if newton_max_iter < 1:
         raise MethodError(f"newton_max_iter must be >= 1, got {newton_max_iter}")
     sp = resolve_split(system, m, split, stiff_param)
@@ -179,6 +183,7 @@ def simulate(
     t0: float | None = None,
     x0: np.ndarray | None = None,
     start: Solution | None = None,
+    force: bool = False,
 ) -> Solution:
     """Integrate a system with a fixed-step half-explicit (exponential) RK method.
 
@@ -216,6 +221,8 @@ def simulate(
     start
         Restart from the end of a previous :class:`Solution` of the same model: its last
         time and state become ``t0`` and ``x0`` (give either ``start`` or ``t0``/``x0``).
+    force
+        Run even above the size limits of :mod:`symdae.runtime.limits` (steps, stored output).
 
     Returns
     -------
@@ -226,7 +233,7 @@ def simulate(
     SolverError
         Divergence or Newton failure (step, time and worst variable in ``.info``).
     MethodError, SplitError
-        Bad settings.
+        Bad settings (:class:`~symdae.errors.LimitError`, a ``MethodError``: a run above the size limits).
     """
     if backend not in BACKENDS:
         raise SymdaeError(f"unknown backend '{backend}' (choose from: {', '.join(BACKENDS)})")
@@ -237,7 +244,7 @@ def simulate(
             raise MethodError(f"start: the solution's states ({', '.join(start.x_names)}) are not those of model {system.name}")
         t0, x0 = float(start.t[-1]), start.x[-1]
     t_setup = time.perf_counter()
-    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param, t0, x0)
+    plan = make_plan(system, method, step, until, split, every, newton_tol, newton_max_iter, stiff_param, t0, x0, force)
     if backend == "compiled" and not has_compiler():
         log.warning("no C compiler found (set CC or install gcc): using the python reference backend")
         backend = "python"
@@ -270,11 +277,12 @@ def simulate(
         x_names=system.x_names,
         y_names=system.y_names,
         stats=stats,
-        method=plan.method.name,
+        method=requested_name(method),
         step=plan.h,
         split=plan.split.name,
         backend=backend,
         parameters=dict(system.parameters),
+        tableau=plan.method.name,
     )
 
 

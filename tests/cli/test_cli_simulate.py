@@ -30,15 +30,15 @@ def test_csv_has_header_and_one_row_per_grid_point(tmp_path, capsys, backend):
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     assert data.shape == (11, 5)
     np.testing.assert_allclose(data[:, 0], np.linspace(0, 1, 11), atol=1e-15)
-    assert not list(tmp_path.glob(".*tmp"))
+    assert not list(tmp_path.glob(".*"))
 
 
 def test_npz_and_plot(tmp_path, capsys):
     npz, png = tmp_path / "run.npz", tmp_path / "run.png"
     assert main(["simulate", TANKS, "--step", "0.1", "--until", "1", "--out", str(npz), "--plot", str(png), "--vars", "tank1.x,tank2.y"]) == 0
     with np.load(npz) as f:
-        assert list(f["names"])[:3] == ["t", "tank1.x", "tank2.x"]
-        assert f["data"].shape == (11, 5)
+        assert list(f["names"]) == ["t", "tank1.x", "tank2.y"]  # --vars selects the columns too
+        assert f["data"].shape == (11, 3)
         assert json.loads(str(f["summary"]))["steps"] == 10
     assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
 

@@ -53,7 +53,7 @@ def test_every_split_reproduces_the_model(systems, model, strategy):
 
 
 def test_registry_has_every_strategy():
-    assert set(STRATEGIES) == {"declared", "none", "structural", "column", "block", "full", "auto"}
+    assert set(STRATEGIES) == {"declared", "none", "structural", "column", "block", "full", "relinearised", "dominant", "auto"}
 
 
 def test_structural_finds_the_whole_discrete_operator():

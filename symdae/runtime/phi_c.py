@@ -26,7 +26,7 @@ LIBRARY = "libsdphi.so"
 #: The ``SD_PHI_*`` constants of sd_phi.h.
 PMAX, NDEG, OK = 6, 4, 0
 #: ``SD_PHI_WORK(n) = WORK_MATRICES n^2``.
-WORK_MATRICES = 5
+WORK_MATRICES = 7
 #: Unit roundoff of IEEE double, the target of the truncation bound.
 UNIT_ROUNDOFF = 2.0**-53
 

@@ -4,10 +4,12 @@
  * ---------------------------
  * Scaling and modified squaring, Skaflestad & Wright, "The scaling and modified squaring
  * method for matrix functions related to the exponential", Appl. Numer. Math. 59 (2009):
- *   1. X = Z / 2^s with ||X||_1 <= theta(p, d);
+ *   1. X = Z / 2^s with alpha(X) <= theta(p, d), alpha(X) = min(||X||_1, max(||X^2||_1^(1/2),
+ *      ||X^3||_1^(1/3))) <= ||X||_1 (Al-Mohy & Higham 2009, see power_alpha);
  *   2. T_p(X) = sum_{j=0}^{d} X^j / (j+p)!, the degree-d Taylor polynomial of phi_p,
- *      evaluated by Paterson & Stockmeyer (SIAM J. Comput. 2, 1973): with q = sqrt(d)
- *      powers X^2..X^q and Horner's rule in X^q it costs (q-1) + (d/q - 1) products;
+ *      evaluated by Paterson & Stockmeyer (SIAM J. Comput. 2, 1973): with q = ceil(sqrt(d))
+ *      powers X^2..X^q (X^2, X^3 are the scaled Z^2, Z^3 of step 1) and Horner's rule in
+ *      X^q it costs (q-1) + (d/q - 1) products;
  *   3. T_k = X T_{k+1} + I/k!, k = p-1..0 (p products). T_k is then exactly the Taylor
  *      polynomial of phi_k of degree d + p - k; the recurrence is stable since ||X|| is small;
  *   4. s times the doubling relations (ibid., eq. (3.3)); product count p + 1 each:
@@ -20,7 +22,7 @@
  * of the Paterson-Stockmeyer-optimal set {6, 9, 12, 16}, theta(p, d) is the largest theta with
  *      max_k  k! e^theta  sum_{j > d+p-k} theta^j / (j+k)!  <=  u = 2^-53,
  * a bound on the relative truncation error ||phi_k(X) - T_k(X)|| / ||phi_k(X)|| for
- * ||X||_1 <= theta: the numerator is bounded termwise and ||phi_k(X)|| >= rho(phi_k(X)) >=
+ * alpha(X) <= theta: the numerator is bounded termwise and ||phi_k(X)|| >= rho(phi_k(X)) >=
  * min_{|z| <= theta} |phi_k(z)| >= e^-theta / k! (checked numerically on |z| = theta in the
  * tests; the table is recomputed there by symdae.runtime.phi_c.taylor_theta). The kernel takes
  * the (d, s) of least product count (q - 1) + (d/q - 1) + p + s (p + 1), fewer squarings on ties.
@@ -55,7 +57,7 @@
 #include <string.h>
 
 #define NTAYLOR 30  /* terms of the closed-form Taylor series (rho <= 2) */
-#define QMAX 4      /* largest Paterson-Stockmeyer power (degree 16); SD_PHI_WORK = QMAX + 1 */
+#define QMAX 4      /* largest Paterson-Stockmeyer power (degree 16) */
 
 const int sd_phi_degree[SD_PHI_NDEG] = {6, 9, 12, 16};
 
@@ -144,13 +146,39 @@ static scaling choose_scaling(int p, double norm) {
     return best;
 }
 
-/* Steps 2 and 3: phi[k] = T_k(X), X = alpha Z. work: QMAX + 1 matrices (X^1..X^q, tmp). */
-static void taylor(int n, int p, const double* Z, double alpha, scaling sc, double* phi, double* work) {
+/* Work layout of the dense kernel (SD_PHI_WORK = 7 matrices): Z^2, Z^3, then X^1..X^4, tmp. */
+#define W_Z2 0
+#define W_Z3 1
+#define W_POW 2
+#define W_TMP (W_POW + QMAX)
+
+/* Z^2, Z^3 into the work, and alpha(Z) = min(||Z||, max(||Z^2||^(1/2), ||Z^3||^(1/3))):
+ * Al-Mohy & Higham, "A new scaling and squaring algorithm for the matrix exponential",
+ * SIAM J. Matrix Anal. Appl. 31 (2009), Thm. 4.2: ||sum_{j>=m} c_j X^j|| <= sum |c_j| alpha^j
+ * for m >= 2, so the truncation bound holds with alpha in place of ||X||, and alpha >= rho(X)
+ * keeps it relative. For non-normal Z, alpha << ||Z|| avoids overscaling (fewer squarings,
+ * e.g. 6 instead of 12 for [[0, 1], [-2500, 0]]). */
+static double power_alpha(int n, const double* Z, double* work) {
     const long nn = (long)n * n;
-    double* pw = work;  /* pw + (i-1) nn = X^i, i = 1..q */
-    double* tmp = work + (long)QMAX * nn;
-    for (long e = 0; e < nn; ++e) pw[e] = alpha * Z[e];
-    for (int i = 2; i <= sc.q; ++i) matmul(n, pw + (i - 2) * nn, pw, pw + (i - 1) * nn);
+    matmul(n, Z, Z, work + W_Z2 * nn);
+    matmul(n, work + W_Z2 * nn, Z, work + W_Z3 * nn);
+    const double a = fmax(sqrt(norm1(n, work + W_Z2 * nn)), cbrt(norm1(n, work + W_Z3 * nn)));
+    return fmin(norm1(n, Z), a);
+}
+
+/* Steps 2 and 3: phi[k] = T_k(X), X = beta Z, from the powers of Z left by power_alpha
+ * (X^2 = beta^2 Z^2, X^3 = beta^3 Z^3, X^4 = (X^2)^2; q >= 3 for every degree). */
+static void taylor(int n, int p, const double* Z, double beta, scaling sc, double* phi, double* work) {
+    const long nn = (long)n * n;
+    double* pw = work + W_POW * nn;  /* pw + (i-1) nn = X^i, i = 1..q */
+    double* tmp = work + W_TMP * nn;
+    const double b2 = beta * beta, b3 = b2 * beta;
+    for (long e = 0; e < nn; ++e) {
+        pw[e] = beta * Z[e];
+        pw[nn + e] = b2 * work[W_Z2 * nn + e];
+        pw[2 * nn + e] = b3 * work[W_Z3 * nn + e];
+    }
+    if (sc.q == 4) matmul(n, pw + nn, pw + nn, pw + 3 * nn);
     /* Horner in X^q over the blocks B_i = sum_{j<q} c_{iq+j} X^j, c_m = 1/(m+p)!;
      * the last block is c_d I, so the first product is the scaled power itself. */
     const int r = sc.d / sc.q;
@@ -207,17 +235,18 @@ static int halvings(double root, double c) {
     return ldexp(root, -j) == c ? j : -1;
 }
 
-/* phi(c Z) for c = cs[root]; while squaring, the tables of the other scalings
- * cs[ic] = c 2^-j, j <= s, with root(ic) == root are copied out at the matching level. */
-static void dense_levels(int n, int p, const double* Z, double norm, int nc, const double* cs,
+/* phi(c Z) for c = cs[root], alpha = power_alpha(Z) (whose powers must be in the work);
+ * while squaring, the tables of the other scalings cs[ic] = c 2^-j, j <= s, with
+ * root(ic) == root are copied out at the matching level. */
+static void dense_levels(int n, int p, const double* Z, double alpha, int nc, const double* cs,
                          const int* root_of, int root, double* phi, double* work) {
     const long nn = (long)n * n, tab = (long)(p + 1) * nn;
     const double c = cs[root];
-    const scaling sc = choose_scaling(p, fabs(c) * norm);
+    const scaling sc = choose_scaling(p, fabs(c) * alpha);
     double* out = phi + root * tab;
     taylor(n, p, Z, ldexp(c, -sc.s), sc, out, work);
     for (int level = 0; level <= sc.s; ++level) {
-        if (level > 0) square(n, p, out, work + (long)QMAX * nn);
+        if (level > 0) square(n, p, out, work + W_TMP * nn);
         for (int ic = 0; ic < nc; ++ic)
             if (ic != root && root_of[ic] == root && halvings(c, cs[ic]) == sc.s - level)
                 memcpy(phi + ic * tab, out, sizeof(double) * (size_t)tab);
@@ -229,7 +258,7 @@ int sd_phi_dense(int n, int p, const double* Z, double* phi, double* work) {
     if (!all_finite((long)n * n, Z)) return SD_PHI_ENONFINITE;
     const double one = 1.0;
     const int root = 0;
-    dense_levels(n, p, Z, norm1(n, Z), 1, &one, &root, 0, phi, work);
+    dense_levels(n, p, Z, power_alpha(n, Z, work), 1, &one, &root, 0, phi, work);
     return SD_PHI_OK;
 }
 
@@ -340,7 +369,7 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
     }
     /* The root of a scaling is the largest cs[r] (first of equals) with cs[ic] = cs[r] 2^-j;
      * the root's squaring phase supplies it, unless j exceeds the root's number of squarings. */
-    const double norm = norm1(n, Z);
+    const double alpha = power_alpha(n, Z, work);
     int root_of[SD_PHI_NCMAX];
     for (int ic = 0; ic < nc; ++ic) {
         int best = ic;
@@ -355,10 +384,10 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
         if (c[ic] == 0.0) {
             phi_at_zero(n, p, phi + ic * tab);
         } else if (r == ic) {
-            dense_levels(n, p, Z, norm, nc, c, root_of, ic, phi, work);
-        } else if (halvings(c[r], c[ic]) > choose_scaling(p, fabs(c[r]) * norm).s) {
+            dense_levels(n, p, Z, alpha, nc, c, root_of, ic, phi, work);
+        } else if (halvings(c[r], c[ic]) > choose_scaling(p, fabs(c[r]) * alpha).s) {
             const int self = 0;
-            dense_levels(n, p, Z, norm, 1, c + ic, &self, 0, phi + ic * tab, work);
+            dense_levels(n, p, Z, alpha, 1, c + ic, &self, 0, phi + ic * tab, work);
         }
     }
     return SD_PHI_OK;

@@ -38,7 +38,7 @@
 #define SD_PHI_ENONFINITE 2 /* the argument has a non-finite entry */
 
 /* Workspace (doubles) of sd_phi_dense and sd_phi_table for an n x n argument. */
-#define SD_PHI_WORK(n) (5L * (n) * (n))
+#define SD_PHI_WORK(n) (7L * (n) * (n))
 
 /* Number of tableau entries of an s-stage method, and the index of each entry. */
 #define SD_TAB_NENTRY(s) ((s) + 1 + (s) * (s) + (s))
@@ -65,7 +65,7 @@ typedef struct {
     const int* ic;      /* [nterm] */
 } sd_tableau;
 
-/* theta[p][i]: largest ||X||_1 at which the Taylor approximant of degree
+/* theta[p][i]: largest alpha(X) <= ||X||_1 (see sd_phi.c) at which the Taylor approximant of degree
  * sd_phi_degree[i] (of phi_p; phi_0 then has degree + p) meets the truncation bound. */
 extern const int sd_phi_degree[SD_PHI_NDEG];
 extern const double sd_phi_theta[SD_PHI_PMAX + 1][SD_PHI_NDEG];

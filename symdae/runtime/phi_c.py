@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes as C
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +85,7 @@ def taylor_theta(d: int, p: int, u: float = UNIT_ROUNDOFF) -> float:
 
 
 class PhiKernel:
-    """The compiled kernel; every method mirrors one C function of sd_phi.h.
+    """The compiled kernel; every method mirrors one C function of sd_phi.h (``lib``: the CDLL).
 
     Parameters
     ----------
@@ -100,7 +101,7 @@ class PhiKernel:
         lib.sd_phi_2x2.argtypes = [C.c_int, _D, _D]
         lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D]
         lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D, _D]
-        self._lib = lib
+        self.lib = lib
         self.degrees = tuple((C.c_int * NDEG).in_dll(lib, "sd_phi_degree"))
         self.theta = np.ctypeslib.as_array((C.c_double * (NDEG * (PMAX + 1))).in_dll(lib, "sd_phi_theta")).reshape(PMAX + 1, NDEG).copy()
 
@@ -115,7 +116,7 @@ class PhiKernel:
         n = Z.shape[0]
         out = np.empty((p + 1, n, n))
         work = np.empty(WORK_MATRICES * n * n)
-        self._check(self._lib.sd_phi_dense(n, p, _dp(Z), _dp(out), _dp(work)), "sd_phi_dense")
+        self._check(self.lib.sd_phi_dense(n, p, _dp(Z), _dp(out), _dp(work)), "sd_phi_dense")
         return out
 
     def table(self, Z: np.ndarray, p: int, cs: np.ndarray) -> np.ndarray:
@@ -125,20 +126,20 @@ class PhiKernel:
         n = Z.shape[0]
         out = np.empty((len(cs), p + 1, n, n))
         work = np.empty(WORK_MATRICES * n * n)
-        self._check(self._lib.sd_phi_table(n, p, _dp(Z), len(cs), _dp(cs), _dp(out), _dp(work)), "sd_phi_table")
+        self._check(self.lib.sd_phi_table(n, p, _dp(Z), len(cs), _dp(cs), _dp(out), _dp(work)), "sd_phi_table")
         return out
 
     def scalar(self, z: float, p: int) -> np.ndarray:
         """``sd_phi_scalar``: ``phi_0(z)..phi_p(z)``."""
         out = np.empty(p + 1)
-        self._check(self._lib.sd_phi_scalar(p, float(z), _dp(out)), "sd_phi_scalar")
+        self._check(self.lib.sd_phi_scalar(p, float(z), _dp(out)), "sd_phi_scalar")
         return out
 
     def pair(self, Z: np.ndarray, p: int) -> np.ndarray:
         """``sd_phi_2x2``: ``out[k] = phi_k(Z)`` for a real 2 x 2 ``Z``."""
         Z = np.ascontiguousarray(Z, dtype=float)
         out = np.empty((p + 1, 2, 2))
-        self._check(self._lib.sd_phi_2x2(p, _dp(Z), _dp(out)), "sd_phi_2x2")
+        self._check(self.lib.sd_phi_2x2(p, _dp(Z), _dp(out)), "sd_phi_2x2")
         return out
 
     def coeffs_dense(self, tab: TableauData, hS: np.ndarray) -> np.ndarray:
@@ -147,8 +148,8 @@ class PhiKernel:
         n = hS.shape[0]
         out = np.empty((tab.n_entry, n, n))
         work = np.empty(len(tab.c) * (tab.pmax + 1) * n * n + WORK_MATRICES * n * n)
-        with _Struct(tab) as st:
-            self._check(self._lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
+        with TableauStruct(tab) as st:
+            self._check(self.lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
         return out
 
     def coeffs_lowrank(self, tab: TableauData, hL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -158,13 +159,13 @@ class PhiKernel:
         sigma = np.empty(tab.n_entry)
         D = np.empty((tab.n_entry, r, r))
         work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r)
-        with _Struct(tab) as st:
-            self._check(self._lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
+        with TableauStruct(tab) as st:
+            self._check(self.lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
         return sigma, D
 
 
-class _Struct:
-    """An ``sd_tableau`` pointing into the arrays of a :class:`TableauData` (kept alive)."""
+class TableauStruct:
+    """``with TableauStruct(tab) as ptr``: a pointer to an ``sd_tableau`` over ``tab``'s arrays."""
 
     def __init__(self, tab: TableauData) -> None:
         self._keep = [np.ascontiguousarray(a, dtype=dt) for a, dt in ((tab.c, float), (tab.start, np.int32), (tab.w, float), (tab.k, np.int32), (tab.ic, np.int32))]
@@ -178,11 +179,15 @@ class _Struct:
         self._keep.clear()
 
 
-def build_phi_kernel(folder: Path) -> PhiKernel:
-    """Compile sd_phi.c into ``folder/libsdphi.so`` (see :func:`compile_shared`) and load it."""
+def build_phi_kernel(folder: Path, extra_c: Sequence[Path] = ()) -> PhiKernel:
+    """Compile sd_phi.c (and ``extra_c``, which may include sd_phi.h) into
+    ``folder/libsdphi.so`` with :func:`compile_shared` and load it."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for name, text in stepper_sources(PHI_FILES).items():
         (folder / name).write_text(text, encoding="utf-8")
-    compile_shared([folder / "sd_phi.c"], folder / LIBRARY, "sd_phi")
+    extra = [folder / Path(f).name for f in extra_c]
+    for src, dst in zip(extra_c, extra, strict=True):
+        dst.write_text(Path(src).read_text(encoding="utf-8"), encoding="utf-8")
+    compile_shared([folder / "sd_phi.c", *extra], folder / LIBRARY, "sd_phi")
     return PhiKernel(folder / LIBRARY)

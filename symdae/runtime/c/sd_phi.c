@@ -100,7 +100,7 @@ static void matmul(int n, const double* restrict a, const double* restrict b, do
 }
 
 static void scaled_identity(int n, double alpha, double* out) {
-    memset(out, 0, sizeof(double) * (size_t)n * n);
+    memset(out, 0, sizeof(double) * (size_t)n * (size_t)n);
     for (int i = 0; i < n; ++i) out[(long)i * n + i] = alpha;
 }
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import ctypes as C
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -47,12 +48,13 @@ def test_matrix(n: int, norm: float, rng: np.random.Generator) -> np.ndarray:
     return norm * G / np.linalg.norm(G, 1)
 
 
-def per_call(fn, *args, budget: float = 0.05, repeats: int = 7) -> float:  # noqa: ANN001
-    """Median over ``repeats`` of the mean seconds per call of a C timing loop."""
+def per_call(loop: Callable[[int], float], budget: float = 0.05, repeats: int = 7) -> float:
+    """Median over ``repeats`` of ``loop(reps)``, the mean seconds per call of a C timing loop,
+    with ``reps`` grown until one loop takes ``budget / repeats`` seconds."""
     reps = 1
-    while fn(*args, reps) * reps < budget / repeats and reps < 10**7:
+    while loop(reps) * reps < budget / repeats and reps < 10**7:
         reps *= 4
-    return median([fn(*args, reps) for _ in range(repeats)])
+    return median([loop(reps) for _ in range(repeats)])
 
 
 def main() -> None:

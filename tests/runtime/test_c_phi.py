@@ -32,7 +32,7 @@ from symdae.errors import MethodError, SolverError
 from symdae.methods.exponential import EXPONENTIAL_METHODS, etd2_c2
 from symdae.methods.phi import phi_functions, phi_scalar
 from symdae.methods.registry import get_method
-from symdae.methods.tableau import phi
+from symdae.methods.tableau import Coefficients, Method, phi
 from symdae.runtime.coeff_table import method_entries, pack_entries, pack_method, unpack_coefficients
 from symdae.runtime.phi_c import NDEG, PMAX, PhiKernel, build_phi_kernel, taylor_theta
 
@@ -60,6 +60,11 @@ def reference(Z: np.ndarray, p: int) -> np.ndarray:
     return ref
 
 
+def _derivative_integrand(t: float, j: int, k: int, lam: float) -> float:
+    """``(1-t)^j e^{(1-t) lam} t^{k-1}``: ``j! (k-1)!`` times the integrand of phi_k^{(j)}(lam)/j!."""
+    return (1 - t) ** j * math.exp((1 - t) * lam) * t ** (k - 1)
+
+
 def triangular_reference(Z: np.ndarray, p: int) -> np.ndarray:
     """Exact ``phi_k(lambda I + N)`` for strictly upper triangular ``N`` (module docstring)."""
     n = Z.shape[0]
@@ -73,8 +78,8 @@ def triangular_reference(Z: np.ndarray, p: int) -> np.ndarray:
             if k == 0:
                 coef = math.exp(lam) / math.factorial(j)
             else:
-                integrand = lambda t: (1 - t) ** j * math.exp((1 - t) * lam) * t ** (k - 1)  # noqa: E731, B023
-                coef = quad(integrand, 0.0, 1.0, epsabs=0.0, epsrel=1e-13, limit=200)[0] / (math.factorial(j) * math.factorial(k - 1))
+                integral = quad(_derivative_integrand, 0.0, 1.0, args=(j, k, lam), epsabs=0.0, epsrel=1e-13, limit=200)[0]
+                coef = integral / (math.factorial(j) * math.factorial(k - 1))
             out[k] += coef * Nj
             Nj = Nj @ N
     return out
@@ -297,11 +302,11 @@ def test_dense_on_pairs(kernel: PhiKernel) -> None:
 
 
 # ----------------------------------------------------------------------------- coefficients
-def _methods() -> list:
+def _methods() -> list[Method]:
     return [*EXPONENTIAL_METHODS, etd2_c2(0.5), etd2_c2(1 / 3)]
 
 
-def check_coefficients(regime: str, method, hS: np.ndarray, got: np.ndarray, table: dict | None = None) -> None:  # noqa: ANN001
+def check_coefficients(regime: str, method: Method, hS: np.ndarray, got: np.ndarray, table: dict | None = None) -> None:
     """Entry-ordered ``got`` against ``method.coefficients(hS)``, entry by entry, with the
     phi table from :func:`exact` (``phi_functions`` where it is accurate enough).
 
@@ -319,7 +324,7 @@ def check_coefficients(regime: str, method, hS: np.ndarray, got: np.ndarray, tab
         assert err <= RTOL, f"{regime}: entry {e}: error {err:.2e} of the term scale"
 
 
-def pack_like(method, cf) -> np.ndarray:  # noqa: ANN001
+def pack_like(method: Method, cf: Coefficients) -> np.ndarray:
     """:class:`Coefficients` in entry order (the inverse of ``unpack_coefficients``)."""
     ns = method.stage_count
     zero = np.zeros_like(cf.E_end)
@@ -328,7 +333,7 @@ def pack_like(method, cf) -> np.ndarray:  # noqa: ANN001
 
 
 @pytest.mark.parametrize("method", _methods(), ids=lambda m: m.name)
-def test_dense_coefficients_equal_method_coefficients(kernel: PhiKernel, method) -> None:  # noqa: ANN001
+def test_dense_coefficients_equal_method_coefficients(kernel: PhiKernel, method: Method) -> None:
     tab = pack_method(method)
     rng = np.random.default_rng(11)
     for n in (1, 2, 3, 5, 14):
@@ -380,7 +385,7 @@ def test_lowrank_phi_equals_dense_phi(kernel: PhiKernel) -> None:
 
 
 @pytest.mark.parametrize("method", _methods(), ids=lambda m: m.name)
-def test_lowrank_coefficients_equal_method_coefficients(kernel: PhiKernel, method) -> None:  # noqa: ANN001
+def test_lowrank_coefficients_equal_method_coefficients(kernel: PhiKernel, method: Method) -> None:
     tab = pack_method(method)
     rng = np.random.default_rng(6)
     for regime, hL in lowrank_cores():
@@ -390,7 +395,7 @@ def test_lowrank_coefficients_equal_method_coefficients(kernel: PhiKernel, metho
         check_coefficients(f"coefficients low rank ({method.name})", method, V @ hL @ W.T, dense, lowrank_table(method, V, W, hL))
 
 
-def lowrank_table(method, V: np.ndarray, W: np.ndarray, hL: np.ndarray) -> dict:  # noqa: ANN001
+def lowrank_table(method: Method, V: np.ndarray, W: np.ndarray, hL: np.ndarray) -> dict:
     """``phi_k(c V hL W^T)`` from the 40-digit ``phi_k(c hL) - I/k!`` (the identity is checked
     against the dense phi by the test above; double-precision n x n references miss 1e-12)."""
     n, p = V.shape[0], method.phi_order

@@ -1,20 +1,26 @@
-"""The C phi-function kernel (runtime/c/sd_phi.c) against symdae.methods (NumPy/SciPy).
+"""The C phi-function kernel (runtime/c/sd_phi.c) against symdae.methods and exact references.
 
-Reference: :func:`symdae.methods.phi.phi_functions` (augmented-matrix exponential) for
-``phi_k``, ``k >= 1``, and ``scipy.linalg.expm(Z)`` for ``phi_0``.  The top-left block of the
-augmented exponential is accurate only relative to the whole augmented exponential, whose
-norm is dominated by ``phi_1`` when ``e^Z`` is small: for ``Z = V diag(-30 (1 + 0.01 xi)) V^-1``
-its ``phi_0`` is off by 2.4e-12 relatively, the plain ``expm`` (and the kernel) by < 5e-13.
+References (:func:`exact`), each where it is accurate to well below 1e-12:
 
-For the triangular kinds ``Z = lambda I + N`` (N strictly upper: nilpotent, Jordan-like
-non-normal) the reference is the exact finite expansion
-``phi_k(Z) = sum_{j<n} phi_k^{(j)}(lambda)/j! N^j`` with ``phi_k^{(j)}(lambda)/j! =
-int_0^1 (1-t)^j/j! e^{(1-t) lambda} t^{k-1}/(k-1)! dt`` by quadrature (REFERENCES.md: "test
-your phi against a Taylor series and quadrature"): there the augmented ``expm`` is off by
-up to 2e-10 (n = 16, ||Z|| = 1e3), the kernel by < 1e-13.
+* :func:`symdae.methods.phi.phi_functions` (augmented-matrix ``expm``) for ``phi_k``, ``k >= 1``,
+  and ``scipy.linalg.expm(Z)`` for ``phi_0``: the top-left block of the augmented exponential
+  is accurate only relative to the whole augmented exponential, whose norm is dominated by
+  ``phi_1`` when ``e^Z`` is small (``Z = V diag(-30 (1 + 0.01 xi)) V^-1``: its ``phi_0`` is off
+  by 2.4e-12, the plain ``expm`` and the kernel by < 5e-13);
+* ``V phi_k(Lambda) V^-1`` from ``np.linalg.eig`` when ``kappa(V) <= 1e3``: at ``||Z|| = 1e3``
+  the augmented ``expm`` is off by up to 8e-12 for well-conditioned oscillatory matrices;
+* for triangular ``Z = lambda I + N`` (nilpotent, Jordan-like non-normal) the exact finite
+  expansion ``phi_k(Z) = sum_{j<n} phi_k^{(j)}(lambda)/j! N^j``, ``phi_k^{(j)}(lambda)/j! =
+  int_0^1 (1-t)^j/j! e^{(1-t) lambda} t^{k-1}/(k-1)! dt`` by quadrature (REFERENCES.md: "test
+  your phi against a Taylor series and quadrature"): there the augmented ``expm`` is off by
+  up to 8.5e-9 (n = 16, ||Z|| = 1e3), the kernel by < 1e-13;
+* 40-digit mpmath for the 2 x 2 closed forms and the low-rank form (nearly coalescing or
+  defective eigenvalues, where every double-precision reference is off by up to 1e-11);
+  these tests are skipped without mpmath (a test extra in pyproject.toml).
 
 Errors are norm-wise relative, ``max_k ||C_k - R_k||_1 / ||R_k||_1``; the tolerance is 1e-12
-throughout.  ``pytest -s`` prints the largest error per regime.
+unless a test says otherwise.  ``pytest -s`` prints the largest error per regime, and the
+augmented ``expm``'s own error against the reference per norm.
 """
 
 from __future__ import annotations

@@ -42,7 +42,8 @@
  *   - exp:  a_0 = e^mu cosh r, b_0 = e^mu sinh(r)/r, r = sqrt(delta) (cos, sin for delta < 0),
  *           sinh(r)/r by its series for |delta| <= 1, as (e^l1 - e^l2)/(2r) for real r >= 1;
  *   - rho <= 2: Taylor series phi_k(Z) = sum_j Z^j/(j+k)! in the algebra spanned by I, N
- *           (Z^j = alpha_j I + beta_j N), 30 terms (remainder < 2^30/30! relative);
+ *           (Z^j = alpha_j I + beta_j N), at most 30 terms (2^30 31/30! < 1e-22), fewer
+ *           for smaller rho (see pair_coeffs);
  *   - rho > 2, complex pair or sqrt(delta) < rho/4: then every |lambda| > 1 and the upward
  *           recurrence phi_{k+1} = Z^{-1} (phi_k - I/k!), Z^{-1} = (mu I - N) / (mu^2 - delta),
  *           is stable (errors are multiplied by at most (k+1)/|lambda| per step);
@@ -56,7 +57,7 @@
 #include <math.h>
 #include <string.h>
 
-#define NTAYLOR 30  /* terms of the closed-form Taylor series (rho <= 2) */
+#define NTAYLOR 30  /* most terms of the closed-form Taylor series (rho <= 2) */
 #define QMAX 4      /* largest Paterson-Stockmeyer power (degree 16) */
 
 const int sd_phi_degree[SD_PHI_NDEG] = {6, 9, 12, 16};
@@ -307,11 +308,16 @@ static void pair_coeffs(int p, double mu, double delta, double* a, double* b) {
         double invf[NTAYLOR + SD_PHI_PMAX + 1];
         invf[0] = 1.0;
         for (int m = 1; m <= NTAYLOR + p; ++m) invf[m] = invf[m - 1] / m;
+        /* |alpha_j| <= rho^j, |beta_j| <= j rho^(j-1): stop once bound = rho^j (j+1) / j!
+         * is below 1e-20, i.e. 5e-17 relative to |phi_k| >= e^-2 / 6! (k <= SD_PHI_PMAX). */
+        double bound = 1.0;
         for (int j = 0; j < NTAYLOR; ++j) {
             for (int k = 1; k <= p; ++k) {
                 a[k] += alpha * invf[j + k];
                 b[k] += beta * invf[j + k];
             }
+            if (bound * (j + 1) < 1e-20) break;
+            bound *= rho / (j + 1);
             const double na = mu * alpha + delta * beta;
             beta = alpha + mu * beta;
             alpha = na;

@@ -25,8 +25,11 @@ double bench_pair(int p, const double* Z, long reps, double* phi) {
 }
 
 double bench_coeffs_dense(const sd_tableau* tab, int n, const double* hS, long reps, double* coef, double* work) {
+    const long nn = (long)n * n, ns = tab->ns;
+    double* A = coef + (ns + 1) * nn;
+    double* B = A + ns * ns * nn;
     const double t0 = now();
-    for (long i = 0; i < reps; ++i) sd_phi_coeffs_dense(tab, n, hS, coef, work);
+    for (long i = 0; i < reps; ++i) sd_phi_coeffs_dense(tab, n, hS, coef, A, B, work);
     return (now() - t0) / (double)reps;
 }
 

@@ -99,7 +99,7 @@ class PhiKernel:
         lib.sd_phi_table.argtypes = [C.c_int, C.c_int, _D, C.c_int, _D, _D, _D]
         lib.sd_phi_scalar.argtypes = [C.c_int, C.c_double, _D]
         lib.sd_phi_2x2.argtypes = [C.c_int, _D, _D]
-        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D]
+        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D, _D, _D]
         lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(_Tableau), C.c_int, _D, _D, _D, _D]
         self.lib = lib
         self.degrees = tuple((C.c_int * NDEG).in_dll(lib, "sd_phi_degree"))
@@ -148,8 +148,9 @@ class PhiKernel:
         n = hS.shape[0]
         out = np.empty((tab.n_entry, n, n))
         work = np.empty(len(tab.c) * (tab.pmax + 1) * n * n + WORK_MATRICES * n * n)
+        E, A, B = out[: tab.ns + 1], out[tab.ns + 1 : tab.ns + 1 + tab.ns**2], out[tab.ns + 1 + tab.ns**2 :]
         with TableauStruct(tab) as st:
-            self._check(self.lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
+            self._check(self.lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(E), _dp(A), _dp(B), _dp(work)), "sd_phi_coeffs_dense")
         return out
 
     def coeffs_lowrank(self, tab: TableauData, hL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

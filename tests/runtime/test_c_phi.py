@@ -34,6 +34,7 @@ import scipy.linalg as sla
 from scipy.integrate import quad
 
 from symdae.codegen.build import has_compiler
+from symdae.codegen.emit import coefficient_data
 from symdae.errors import MethodError, SolverError
 from symdae.methods.exponential import EXPONENTIAL_METHODS, etd2_c2
 from symdae.methods.phi import phi_functions, phi_scalar
@@ -427,3 +428,17 @@ def test_packing_layout() -> None:
     assert tab.start[a01] == tab.start[a01 + 1]
     with pytest.raises(MethodError, match="entries"):
         pack_entries(2, [phi(1)])
+
+
+def test_dense_coefficients_in_the_stepper_layout(kernel: PhiKernel) -> None:
+    """E, A, B of one block are that block's blk_E, blk_A, blk_B (emit.coefficient_data)."""
+    method = get_method("hochost4")
+    rng = np.random.default_rng(8)
+    S = 30.0 * matrix("oscillatory", 5, rng)
+    h = 0.1
+    data = coefficient_data(method.c, h, S, [np.arange(5)], method.coefficients(h * S))
+    got = kernel.coeffs_dense(pack_method(method), h * S)
+    ns = method.stage_count
+    np.testing.assert_allclose(got[: ns + 1].ravel(), data.blk_E, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got[ns + 1 : ns + 1 + ns * ns].ravel(), data.blk_A, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got[ns + 1 + ns * ns :].ravel(), data.blk_B, rtol=0, atol=1e-12)

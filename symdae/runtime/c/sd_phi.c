@@ -399,14 +399,15 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
     return SD_PHI_OK;
 }
 
-int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* coef, double* work) {
+int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* E, double* A, double* B, double* work) {
     if (n < 1 || tab->pmax < 0 || tab->pmax > SD_PHI_PMAX) return SD_PHI_EINVAL;
     const long nn = (long)n * n, per_c = (long)(tab->pmax + 1) * nn;
     double* table = work;
     const int rc = sd_phi_table(n, tab->pmax, hS, tab->nc, tab->c, table, work + tab->nc * per_c);
     if (rc) return rc;
-    for (int e = 0; e < SD_TAB_NENTRY(tab->ns); ++e) {
-        double* out = coef + e * nn;
+    const int ns = tab->ns, a0 = SD_TAB_A(ns, 0, 0), b0 = SD_TAB_B(ns, 0);
+    for (int e = 0; e < SD_TAB_NENTRY(ns); ++e) {
+        double* out = e < a0 ? E + e * nn : e < b0 ? A + (e - a0) * nn : B + (e - b0) * nn;
         memset(out, 0, sizeof(double) * (size_t)nn);
         for (int t = tab->start[e]; t < tab->start[e + 1]; ++t) {
             const double* f = table + tab->ic[t] * per_c + tab->k[t] * nn;

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes as C
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,6 @@ from symdae.codegen.emit import stepper_sources
 from symdae.errors import SolverError
 from symdae.runtime.c_types import D, Tableau, TableauStruct
 from symdae.runtime.c_types import dptr as _dp
-from symdae.runtime.c_types import iptr as _ip
 from symdae.runtime.coeff_table import TableauData
 
 PHI_FILES = ("sd_phi.c", "sd_phi.h")
@@ -29,7 +29,7 @@ LIBRARY = "libsdphi.so"
 #: The ``SD_PHI_*`` constants of sd_phi.h.
 PMAX, NDEG, OK = 6, 4, 0
 #: ``SD_PHI_WORK(n) = WORK_MATRICES n^2``.
-WORK_MATRICES = 5
+WORK_MATRICES = 7
 #: Unit roundoff of IEEE double, the target of the truncation bound.
 UNIT_ROUNDOFF = 2.0**-53
 
@@ -74,7 +74,7 @@ def taylor_theta(d: int, p: int, u: float = UNIT_ROUNDOFF) -> float:
 
 
 class PhiKernel:
-    """The compiled kernel; every method mirrors one C function of sd_phi.h.
+    """The compiled kernel; every method mirrors one C function of sd_phi.h (``lib``: the CDLL).
 
     Parameters
     ----------
@@ -88,9 +88,9 @@ class PhiKernel:
         lib.sd_phi_table.argtypes = [C.c_int, C.c_int, _D, C.c_int, _D, _D, _D]
         lib.sd_phi_scalar.argtypes = [C.c_int, C.c_double, _D]
         lib.sd_phi_2x2.argtypes = [C.c_int, _D, _D]
-        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(Tableau), C.c_int, _D, _D, _D]
+        lib.sd_phi_coeffs_dense.argtypes = [C.POINTER(Tableau), C.c_int, _D, _D, _D, _D, _D]
         lib.sd_phi_coeffs_lowrank.argtypes = [C.POINTER(Tableau), C.c_int, _D, _D, _D, _D]
-        self._lib = lib
+        self.lib = lib
         self.degrees = tuple((C.c_int * NDEG).in_dll(lib, "sd_phi_degree"))
         self.theta = np.ctypeslib.as_array((C.c_double * (NDEG * (PMAX + 1))).in_dll(lib, "sd_phi_theta")).reshape(PMAX + 1, NDEG).copy()
 
@@ -105,7 +105,7 @@ class PhiKernel:
         n = Z.shape[0]
         out = np.empty((p + 1, n, n))
         work = np.empty(WORK_MATRICES * n * n)
-        self._check(self._lib.sd_phi_dense(n, p, _dp(Z), _dp(out), _dp(work)), "sd_phi_dense")
+        self._check(self.lib.sd_phi_dense(n, p, _dp(Z), _dp(out), _dp(work)), "sd_phi_dense")
         return out
 
     def table(self, Z: np.ndarray, p: int, cs: np.ndarray) -> np.ndarray:
@@ -115,20 +115,20 @@ class PhiKernel:
         n = Z.shape[0]
         out = np.empty((len(cs), p + 1, n, n))
         work = np.empty(WORK_MATRICES * n * n)
-        self._check(self._lib.sd_phi_table(n, p, _dp(Z), len(cs), _dp(cs), _dp(out), _dp(work)), "sd_phi_table")
+        self._check(self.lib.sd_phi_table(n, p, _dp(Z), len(cs), _dp(cs), _dp(out), _dp(work)), "sd_phi_table")
         return out
 
     def scalar(self, z: float, p: int) -> np.ndarray:
         """``sd_phi_scalar``: ``phi_0(z)..phi_p(z)``."""
         out = np.empty(p + 1)
-        self._check(self._lib.sd_phi_scalar(p, float(z), _dp(out)), "sd_phi_scalar")
+        self._check(self.lib.sd_phi_scalar(p, float(z), _dp(out)), "sd_phi_scalar")
         return out
 
     def pair(self, Z: np.ndarray, p: int) -> np.ndarray:
         """``sd_phi_2x2``: ``out[k] = phi_k(Z)`` for a real 2 x 2 ``Z``."""
         Z = np.ascontiguousarray(Z, dtype=float)
         out = np.empty((p + 1, 2, 2))
-        self._check(self._lib.sd_phi_2x2(p, _dp(Z), _dp(out)), "sd_phi_2x2")
+        self._check(self.lib.sd_phi_2x2(p, _dp(Z), _dp(out)), "sd_phi_2x2")
         return out
 
     def coeffs_dense(self, tab: TableauData, hS: np.ndarray) -> np.ndarray:
@@ -137,8 +137,9 @@ class PhiKernel:
         n = hS.shape[0]
         out = np.empty((tab.n_entry, n, n))
         work = np.empty(len(tab.c) * (tab.pmax + 1) * n * n + WORK_MATRICES * n * n)
+        E, A, B = out[: tab.ns + 1], out[tab.ns + 1 : tab.ns + 1 + tab.ns**2], out[tab.ns + 1 + tab.ns**2 :]
         with TableauStruct(tab) as st:
-            self._check(self._lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(out), _dp(work)), "sd_phi_coeffs_dense")
+            self._check(self.lib.sd_phi_coeffs_dense(st, n, _dp(hS), _dp(E), _dp(A), _dp(B), _dp(work)), "sd_phi_coeffs_dense")
         return out
 
     def coeffs_lowrank(self, tab: TableauData, hL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -149,15 +150,19 @@ class PhiKernel:
         D = np.empty((tab.n_entry, r, r))
         work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r)
         with TableauStruct(tab) as st:
-            self._check(self._lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
+            self._check(self.lib.sd_phi_coeffs_lowrank(st, r, _dp(hL), _dp(sigma), _dp(D), _dp(work)), "sd_phi_coeffs_lowrank")
         return sigma, D
 
 
-def build_phi_kernel(folder: Path) -> PhiKernel:
-    """Compile sd_phi.c into ``folder/libsdphi.so`` (see :func:`compile_shared`) and load it."""
+def build_phi_kernel(folder: Path, extra_c: Sequence[Path] = ()) -> PhiKernel:
+    """Compile sd_phi.c (and ``extra_c``, which may include sd_phi.h) into
+    ``folder/libsdphi.so`` with :func:`compile_shared` and load it."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for name, text in stepper_sources(PHI_FILES).items():
         (folder / name).write_text(text, encoding="utf-8")
-    compile_shared([folder / "sd_phi.c"], folder / LIBRARY, "sd_phi")
+    extra = [folder / Path(f).name for f in extra_c]
+    for src, dst in zip(extra_c, extra, strict=True):
+        dst.write_text(Path(src).read_text(encoding="utf-8"), encoding="utf-8")
+    compile_shared([folder / "sd_phi.c", *extra], folder / LIBRARY, "sd_phi")
     return PhiKernel(folder / LIBRARY)

@@ -316,7 +316,12 @@ static int update_split(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_
     if (tr->kind == SD_SPLIT_DOMINANT) return update_dominant(tr, c->h);
     memcpy(tr->S, tr->J, sizeof(double) * SD_NX * SD_NX);
     for (int k = 0; k < SD_NX * SD_NX; ++k) tr->hS[k] = c->h * tr->J[k];
-    return sd_phi_coeffs_dense(tr->tab, SD_NX, tr->hS, tr->coef, tr->work) != SD_PHI_OK;
+    const int ns = c->ns;
+    const long nn = (long)SD_NX * SD_NX;
+    double* E = tr->coef + SD_TAB_E(ns, 0) * nn;
+    double* A = tr->coef + SD_TAB_A(ns, 0, 0) * nn;
+    double* B = tr->coef + SD_TAB_B(ns, 0) * nn;
+    return sd_phi_coeffs_dense(tr->tab, SD_NX, tr->hS, E, A, B, tr->work) != SD_PHI_OK;
 }
 
 /* ------------------------------------------------------------------ stage combinations */

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+import scipy.linalg as sla
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -77,16 +78,20 @@ class Tracking:
     update_every
         Steps between updates (1: every step).
     rank, iterations
-        Dominant split: the rank and the subspace iterations on ``J`` and ``J^T`` per update.
+        Dominant split: the rank and the subspace iterations per update.
+    scale
+        Dominant split: the balancing diagonal ``d`` (powers of two) of ``J(t0, x0)``; the
+        subspace iteration runs on ``B = D^{-1} J D``.
     V0, W0
         Dominant split: orthonormal right and left bases of the dominant invariant subspace
-        of ``J(t0, x0)`` (``n_x x rank``), the start of the tracking.
+        of ``B(t0, x0)`` (``n_x x rank``), the start of the tracking.
     """
 
     kind: SplitKind
     update_every: int = 1
     rank: int = 0
     iterations: int = 0
+    scale: np.ndarray | None = field(default=None, repr=False)
     V0: np.ndarray | None = field(default=None, repr=False)
     W0: np.ndarray | None = field(default=None, repr=False)
 
@@ -365,29 +370,57 @@ def _orthonormalise(Q: np.ndarray) -> np.ndarray:
     return Q
 
 
-def track_dominant(J: np.ndarray, V: np.ndarray, W: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def balancing(J: np.ndarray) -> np.ndarray:
+    """The diagonal ``d`` (powers of two) that balances ``J`` (``D^{-1} J D``, LAPACK ``dgebal``
+    without permutation, through :func:`scipy.linalg.matrix_balance`)."""
+    _, (d, _) = sla.matrix_balance(J, permute=False, separate=True)
+    return np.asarray(d, dtype=float)
+
+
+@dataclass(frozen=True)
+class DominantPart:
+    """``S = V L Wt^T``: the rank-r part of ``J`` on its tracked dominant invariant subspace.
+
+    ``Vb``, ``Wb`` are the orthonormal bases of the balanced ``B = D^{-1} J D`` that the
+    tracking iterates; ``V = D Vb`` and ``Wt = D^{-1} Wb (Wb^T Vb)^{-T}``.
+    """
+
+    Vb: np.ndarray
+    Wb: np.ndarray
+    L: np.ndarray
+    V: np.ndarray
+    Wt: np.ndarray
+
+    @property
+    def S(self) -> np.ndarray:
+        return self.V @ self.L @ self.Wt.T
+
+
+def track_dominant(J: np.ndarray, d: np.ndarray, Vb: np.ndarray, Wb: np.ndarray, iterations: int) -> DominantPart:
     """One update of a dominant split (the algorithm of ``update_dominant`` in sd_stepper.c).
 
-    ``iterations`` steps of subspace iteration ``V <- orth(J V)``, ``W <- orth(J^T W)``
-    from the previous bases, then ``L = V^T J V``, ``W~ = W (W^T V)^{-T}`` and
-    ``S = V L W~^T``, the rank-r part of ``J`` on its dominant invariant subspace
-    (``S V = V L``; ``S = J P`` with ``P = V W~^T`` the spectral projector once the
-    iteration has converged).
+    On the balanced ``B = D^{-1} J D``: ``iterations`` steps of subspace iteration
+    ``Vb <- orth(B Vb)``, ``Wb <- orth(B^T Wb)`` from the previous bases, then
+    ``L = Vb^T B Vb`` and ``S = V L Wt^T`` with ``V = D Vb``, ``Wt = D^{-1} Wb (Wb^T Vb)^{-T}``:
+    the rank-r part of ``J`` on its dominant invariant subspace (``S V = V L``; ``S = J P``
+    with ``P = V Wt^T`` the spectral projector once the iteration has converged).
+    Balancing matters: on the rotor at Ks = 3e8 the stiff pair makes ``J`` restricted to
+    its subspace 1e8-ill-conditioned, and ``J V`` lost 8 digits to round-off.
 
     Returns
     -------
-    (S, V, W)
-        The new ``S`` and bases.
+    DominantPart
+        The new bases and ``S``.
     """
+    B = J * d[None, :] / d[:, None]
     for _ in range(iterations):
-        V = _orthonormalise(J @ V)
-        W = _orthonormalise(J.T @ W)
-    L = V.T @ J @ V
-    M = W.T @ V
+        Vb = _orthonormalise(B @ Vb)
+        Wb = _orthonormalise(B.T @ Wb)
+    L = Vb.T @ B @ Vb
+    M = Wb.T @ Vb
     if abs(np.linalg.det(M)) <= 1e-12:
         raise SplitError("dominant split: the left and right dominant subspaces became orthogonal")
-    Wt = W @ np.linalg.inv(M).T
-    return V @ L @ Wt.T, V, W
+    return DominantPart(Vb, Wb, L, d[:, None] * Vb, (Wb @ np.linalg.inv(M).T) / d[:, None])
 
 
 def split_relinearised(system: System, t: float | None = None, x: np.ndarray | None = None, update_every: int = 1,
@@ -405,15 +438,16 @@ def split_dominant(system: System, t: float | None = None, x: np.ndarray | None 
     r = dominant_rank(J) if rank is None else _positive_int(rank, "rank")
     if r > RANK_MAX:
         raise SplitError(f"dominant split: rank {r} is above the largest supported rank {RANK_MAX}; use --split relinearised")
-    V, W = dominant_subspace(J, r)
-    S, _, _ = track_dominant(J, V, W, 0)
+    d = balancing(J)
+    V, W = dominant_subspace(J * d[None, :] / d[:, None], r)
+    S = track_dominant(J, d, V, W, 0).S
     lam = np.sort(np.abs(np.linalg.eigvals(J)))[::-1]
     return Split(
         "dominant", S,
         f"the rank-{r} part of J(t_n, x_n) on its dominant invariant subspace (|lambda| = {lam[0]:.4g}, next "
         f"{lam[r]:.3g}), tracked every {update_every} step(s)",
         tracking=Tracking(SplitKind.DOMINANT, update_every=_positive_int(update_every, "update_every"), rank=r,
-                          iterations=DOMINANT_ITERATIONS, V0=V, W0=W),
+                          iterations=DOMINANT_ITERATIONS, scale=d, V0=V, W0=W),
     )
 
 

@@ -38,7 +38,7 @@ def _load(library: Path) -> C.CDLL:
                            C.POINTER(Counts), C.POINTER(Fail), _PROGRESS]
     lib.sd_track_size.restype = C.c_long
     lib.sd_track_init.restype = C.c_int
-    lib.sd_track_init.argtypes = [C.c_void_p, C.c_int, C.c_int, C.c_int, C.c_int, C.POINTER(Tableau), D, D]
+    lib.sd_track_init.argtypes = [C.c_void_p, C.c_int, C.c_int, C.c_int, C.c_int, C.POINTER(Tableau), D, D, D]
     check_layout(lib)
     return lib
 
@@ -121,10 +121,10 @@ class _Track:
         self.tableau = TableauStruct(pack_method(plan.method))
         self.buffer = (C.c_char * lib.sd_track_size())()
         n = plan.system.n_x
-        self._bases = [np.ascontiguousarray(b if b is not None else np.zeros((n, 1)), dtype=float) for b in (tr.V0, tr.W0)]
-        V0, W0 = self._bases
+        self._arrays = [np.ascontiguousarray(b if b is not None else np.zeros((n, 1)), dtype=float) for b in (tr.scale, tr.V0, tr.W0)]
+        d, V0, W0 = self._arrays
         rc = lib.sd_track_init(self.buffer, int(tr.kind), tr.update_every, tr.rank, tr.iterations,
-                               C.byref(self.tableau.struct), dptr(V0), dptr(W0))
+                               C.byref(self.tableau.struct), dptr(d), dptr(V0), dptr(W0))
         if rc:
             raise SolverError(
                 f"split '{plan.split.name}' cannot run in the compiled stepper: state-following splits need "

@@ -12,8 +12,9 @@ Easy to read and trusted; the compiled C stepper checks itself against it.  One 
 A split that follows the solution (:class:`~symdae.analysis.split.Tracking`) recomputes
 ``S`` from the reduced Jacobian at the start of every ``update_every``-th step of a
 segment (the first step included), with the same algorithm as the C stepper, and the
-coefficients from it by :meth:`~symdae.methods.tableau.Method.coefficients` (dense phi
-functions: an independent check of the C stepper's low-rank and Taylor kernels).
+coefficients by :meth:`~symdae.methods.tableau.Method.coefficients` (augmented-matrix
+phi-functions of ``hS``, or of the r x r core ``hL`` of a dominant split): an independent
+check of the C stepper's Taylor and closed-form kernels.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg as sla
 
-from symdae.analysis.split import SplitKind, track_dominant
+from symdae.analysis.split import DominantPart, SplitKind, track_dominant
 from symdae.analysis.structure import equilibrate, reduced_jacobian
 from symdae.errors import FailureInfo, SolverError, SplitError, SymdaeError
 from symdae.methods import Coefficients
@@ -139,15 +140,32 @@ class _SplitState:
                 if not np.all(np.isfinite(J)):
                     raise SplitError("the reduced Jacobian is not finite")
                 if tr.kind == SplitKind.DOMINANT:
-                    self.S, self.V, self.W = track_dominant(J, self.V, self.W, tr.iterations)
+                    part = track_dominant(J, tr.scale, self.V, self.W, tr.iterations)
+                    self.V, self.W, self.S = part.Vb, part.Wb, part.S
+                    self._set(self._lowrank_coefficients(part))
                 else:
                     self.S = J
+                    self._set(self.plan.method.coefficients(self.h * J))
             except (SymdaeError, np.linalg.LinAlgError) as exc:
                 log.debug("split update failed: %s", exc)
                 info = FailureInfo(kind="split", step=step, time=float(t), variable=self.plan.system.x_names[0], value=float(x[0]))
                 raise solver_error(self.plan, info) from None
-            self._set(self.plan.method.coefficients(self.h * self.S))
         self.since += 1
+
+    def _lowrank_coefficients(self, part: DominantPart) -> Coefficients:
+        """Every coefficient ``C(hS)`` of ``S = V L Wt^T`` (``Wt^T V = I``) is
+        ``C(0) I + V (C(hL) - C(0)) Wt^T``: the method's own coefficients of the r x r ``hL``."""
+        m = self.plan.method
+        r = part.L.shape[0]
+        core, base = m.coefficients(self.h * part.L), m.coefficients(np.zeros((r, r)))
+        eye = np.eye(part.V.shape[0])
+        lift = lambda c, c0: float(c0[0, 0]) * eye + part.V @ (np.asarray(c) - c0) @ part.Wt.T  # noqa: E731
+        return Coefficients(
+            E=tuple(lift(c, c0) for c, c0 in zip(core.E, base.E, strict=True)),
+            E_end=lift(core.E_end, base.E_end),
+            A=tuple(tuple(lift(c, c0) for c, c0 in zip(row, row0, strict=True)) for row, row0 in zip(core.A, base.A, strict=True)),
+            B=tuple(lift(c, c0) for c, c0 in zip(core.B, base.B, strict=True)),
+        )
 
 
 def run(plan: Plan, progress: Progress | None = None) -> RawResult:

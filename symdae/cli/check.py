@@ -58,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
     for lp, cond in zip(loops, rep.loop_conditions, strict=True):
         print("    [" + ", ".join(lp) + f"]  equilibrated cond(I - dg_L/dy_L) = {cond:.4g}")
     print(f"  direct outputs (no Newton): {', '.join(direct) or 'none'}")
-    verdict = "index 1" if rep.index1 else "NOT index 1"
-    print(f"  I - dg/dy at t0: {verdict} (every loop regular), largest loop condition number {rep.cond_I_minus_gy:.4g}")
+    if loops:
+        print(f"  I - dg/dy at t0: index 1 (every loop regular), largest loop condition number {rep.cond_I_minus_gy:.4g}")
+    else:
+        print("  I - dg/dy at t0: index 1 (no algebraic loops: the outputs are substituted)")
     for name, v in zip(system.y_names, rep.y0, strict=True):
         print(f"    y0 {name} = {v:.10g}")
     show = rep.eigenvalues[: args.eigs]

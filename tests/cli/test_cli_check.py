@@ -81,7 +81,7 @@ def test_check_text_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert "model water_tanks" in out
     assert "global DAE: n_x = 2, n_y = 2" in out
     assert "algebraic loops: 0" in out
-    assert "index 1 (every loop regular), largest loop condition number" in out
+    assert "index 1 (no algebraic loops" in out
     assert "y0 tank1.y = 0.5" in out and "y0 tank2.y = 0.15" in out
     assert "-0.35" in out
 

@@ -46,7 +46,7 @@ import common
 from common import fmt, log, markdown_table
 
 import symdae.analysis.split as split_mod
-from symdae.analysis.structure import newton_outputs, output_structure
+from symdae.structure import newton_outputs, output_structure
 from symdae.codegen.build import build_library, generate
 from symdae.methods import get_method
 from symdae.model.loader import load

@@ -45,7 +45,7 @@ from common import fmt, log, markdown_table
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from symdae.analysis.structure import reduced_jacobian
+from symdae.structure import reduced_jacobian
 from symdae.errors import SymdaeError
 from symdae.methods import get_method
 from symdae.methods.stability import stability_function

@@ -66,7 +66,7 @@ from common import DT_OUT, T_END, log
 from scipy.integrate import solve_ivp
 
 import symdae.analysis.split as split_mod
-from symdae.analysis.structure import newton_outputs
+from symdae.structure import newton_outputs
 from symdae.errors import SymdaeError
 from symdae.model.loader import load
 from symdae.simulate import simulate

@@ -32,7 +32,7 @@ from symdae.errors import (
     UnknownVariableError,
 )
 
-from symdae.analysis.structure import check
+from symdae.structure import check
 from symdae.model.loader import load
 from symdae.model.system import System
 from symdae.simulate import simulate

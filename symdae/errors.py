@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Sequence
+import enum
 from dataclasses import dataclass
 
 
@@ -95,11 +96,20 @@ class BuildError(SymdaeError):
         self.stderr = stderr
 
 
+class FailureKind(enum.StrEnum):
+    """Why a run stopped (the C stepper's ``SD_FAIL_*`` codes map to these; compare with strings freely)."""
+
+    DIVERGENCE = "divergence"
+    NEWTON = "newton"
+    SINGULAR = "singular"
+    SPLIT = "split"
+
+
 @dataclass(frozen=True)
 class FailureInfo:
-    """Where a run failed: step index, time, worst variable and its value."""
+    """Where a run failed: kind, step index, time, worst variable and its value."""
 
-    kind: str
+    kind: FailureKind
     step: int
     time: float
     variable: str

@@ -15,7 +15,7 @@ static double pow2_scale(double m) {
 }
 
 /* Equilibrate the n x n column-major matrix a in place (rows, then columns, by powers of
- * two, as symdae.analysis.structure.equilibrate), then LU-factorise it with partial
+ * two, as symdae.structure.equilibrate), then LU-factorise it with partial
  * pivoting. Index 1 is judged on the scaled matrix, so the units of the outputs do not
  * matter. Returns 0, or 1 if an entry is not finite or a pivot is below 1e-14 (the
  * scaled entries are below 1): a singular iteration matrix. */
@@ -195,7 +195,7 @@ int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterat
 
 /* J = f_x + f_y dG/dx (row-major) at (t, x, y), dG/dx block by block over the output
  * phases (direct: substitution; loop: the equilibrated LU of I - g_LL), as
- * symdae.analysis.structure.output_sensitivity. */
+ * symdae.structure.output_sensitivity. */
 static int reduced_jacobian(const sd_model* m, sd_track* tr, sd_work* w, double t, const double* x, const double* y) {
     const int nx = SD_NX, ny = SD_NY;
     w->arg[0] = &t;

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from symdae.plotting import plt, save_figure  # Agg backend is selected there
-from symdae.analysis.report import Analysis, spectral_radius_curve
+from symdae.analysis.prediction import spectral_radius_curve
+from symdae.analysis.results import Analysis
 from symdae.methods import get_method
 from symdae.methods.stability import stability_function
 from symdae.model.system import System

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from symdae.analysis.choice import LEAK_LIMIT, analyze
+from symdae.analysis.plots import plot_analysis
+from symdae.analysis.prediction import ACCURACY_TARGET, H_MAX_KIND
 from symdae.cli.common import add_model_args, load_model, positive_float, positive_int
 from symdae.fileio import check_output_dir
 
@@ -15,17 +18,13 @@ def _fmt_h(h: float, capped: bool) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """``symdae analyze``: compare the split strategies for a method and choose one."""
-    from symdae.analysis.report import ACCURACY_TARGET, H_MAX_KIND, analyze
-
     if args.plot:
         check_output_dir(args.plot, "--plot")
     system = load_model(args)
-    rep = analyze(system, method=args.method, stiff_param=args.stiff_param, samples=args.samples,
+    rep = analyze(system, method=args.method, step=args.step, stiff_param=args.stiff_param, samples=args.samples,
                   preliminary=args.preliminary, horizon=args.horizon)
     written = []
     if args.plot:
-        from symdae.analysis.plots import plot_analysis
-
         written = [str(p) for p in plot_analysis(system, rep, args.plot)]
     if args.json:
         out = rep.to_dict()
@@ -37,18 +36,22 @@ def run(args: argparse.Namespace) -> int:
           + (f", stiffness parameter {rep.stiff_param}" if rep.stiff_param else ""))
     print(f"  J = dF/dx sampled at t = {', '.join(f'{t:.3g}' for t in rep.sample_times)} (preliminary herk4 run); "
           f"stable = growth <= exact flow x 1e3 over {rep.horizon:g} time units")
-    print(f"  {'split':<11} {'h_max':>10} {'h_acc':>10} {'block-diag':>10} {'rho(S)':>10} {'rho(J)':>10} "
-          f"{'rho(J-S)':>10} {'cost':>8}")
+    print(f"  {'split':<13} {'kind':<12} {'h_max':>10} {'h_acc':>10} {'leak':>9} {'block-diag':>10} {'rho(S)':>10} "
+          f"{'rho(J)':>10} {'rho(J-S)':>10} {'cost':>8}")
     for c in rep.candidates:
         mark = " <- chosen" if c.name == rep.chosen else ""
-        print(f"  {c.name:<11} {_fmt_h(c.h_max, c.h_max_capped):>10} {_fmt_h(c.h_accuracy, c.h_accuracy_capped):>10} "
+        print(f"  {c.name:<13} {c.split.kind.name.lower():<12} {_fmt_h(c.h_max, c.h_max_capped):>10} "
+              f"{_fmt_h(c.h_accuracy, c.h_accuracy_capped):>10} {c.leak:>9.2g} "
               f"{str(c.block_diagonal):>10} {c.rho_S:>10.4g} {c.rho_J:>10.4g} {c.rho_remainder:>10.4g} {c.cost:>8d}{mark}")
     print(f"  h_max: {H_MAX_KIND}")
+    print(f"  leak: stiff dynamics the split leaves explicit along the samples, ||(J_k - S_k) P_k|| / rho(J_k) "
+          f"(P_k: projector on the stiff modes; the state-following splits use their S_k at each sample); "
+          f"leak x max(1, h rho(J))^(p+1) <= {LEAK_LIMIT:g} counts as captured")
     print(f"  h_acc: accuracy hint, one-step error on the frozen linearisation accumulated over one period "
           f"{rep.accuracy_period:.3g} of the fastest mode of J <= {ACCURACY_TARGET:g} relative")
     print(f"  forcing: explicit time dependence (e.g. sin(w t)) is not visible in J; to resolve an angular "
           f"frequency w to the same accuracy with {rep.method} also take h <= {rep.forcing_resolution:.3g} / w")
-    print(f"  chosen: {rep.chosen}: {rep.reason}; accuracy hint h_acc = "
+    print(f"  chosen for h = {rep.step:g}: {rep.chosen}: {rep.reason}; accuracy hint h_acc = "
           f"{_fmt_h(rep.chosen_candidate.h_accuracy, rep.chosen_candidate.h_accuracy_capped)}")
     for c in rep.candidates:
         print(f"    {c.name}: {c.split.reason}")
@@ -62,15 +65,19 @@ def run(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``analyze`` subcommand."""
     p = sub.add_parser("analyze", help="stiffness analysis: candidate splits S, predicted stable steps, where the stiffness hides",
-                       description="Build every split strategy (none, declared, structural, column, block, full), report the "
+                       description="Build every split strategy (none, declared, structural, column, block, full, dominant, "
+                       "relinearised), report the "
                        "largest eigenvalue moduli of S, J and J - S, block structure, and the predicted largest stable step "
                        "of the method (a linear-stability bound: spectral radius of the amplification matrix vs the exact flow, "
                        "worst case over J sampled along a short preliminary run) with an accuracy hint h_acc (one-step error "
                        "on the frozen linearisation <= 1e-3 per period of the fastest mode of J; forcing frequencies are not "
-                       "in J: h <= kappa / w); choose the best (what --split auto uses) and warn about stiff modes "
-                       "the declared split does not capture.")
+                       "in J: h <= kappa / w) and its stiff leak along the samples; recommend one for the method at --step (what "
+                       "simulate uses by default and with --split auto: stable at the step, leaving no stiffness explicit, "
+                       "cheapest) and warn about stiff modes the declared split does not capture.")
     add_model_args(p)
     p.add_argument("--method", default="heerk4", help="integration method whose stability is predicted (default heerk4)")
+    p.add_argument("--step", type=positive_float, default=1e-3,
+                   help="the step the recommendation is for (default 1e-3, the default of simulate)")
     p.add_argument("--stiff-param", default=None, metavar="NAME", help="stiffness parameter for the column split, e.g. Ks")
     p.add_argument("--samples", type=positive_int, default=5, help="number of Jacobian samples along the preliminary run (default 5)")
     p.add_argument("--preliminary", type=positive_float, default=1.0, help="length of the preliminary run (default 1)")

@@ -14,7 +14,7 @@ def _fmt_complex(z: complex) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """``symdae check``: structure, index 1, y0, eigenvalues."""
-    from symdae.analysis.structure import check
+    from symdae.structure import check
 
     system = load_model(args)
     rep = check(system)

@@ -7,21 +7,24 @@ import json
 import time
 
 from symdae.cli.common import add_model_args, finite_float, load_model, positive_float
+from symdae.codegen.build import build_library, default_root
 from symdae.errors import MethodError
+from symdae.export import export_bundle, write_bundle
 from symdae.fileio import check_output_dir
 from symdae.methods.registry import method_label, requested_name
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import resolve_split
 
 
 def run_compile(args: argparse.Namespace) -> int:
     """Build (or reuse) ``generated/<model>-<hash>/``; validate method/step/split if given."""
-    from symdae.codegen.build import build_library, default_root
-    from symdae.simulate import make_plan
-
     check_output_dir(default_root(), "build folder ($SYMDAE_GENERATED, default ./generated)")
     system = load_model(args)
-    plan = make_plan(system, args.method, args.step, system.t0 + args.step, args.split)
+    options = RunOptions(args.method, args.step, system.t0 + args.step)
+    plan = make_plan(system, resolve_split(system, options.method, args.split, options.step), options)
     t0 = time.perf_counter()
-    build = build_library(system, plan.structure, extra_manifest={"method": plan.method.name, "step": plan.h, "split": plan.split.name})
+    # The build depends on the model only; method, step and split are run-time data (not in its manifest).
+    build = build_library(system, plan.structure)
     dt = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"folder": str(build.folder), "library": str(build.library), "reused": build.reused, "seconds": dt, "hash": build.manifest["hash"]}, indent=2))
@@ -36,15 +39,13 @@ def run_compile(args: argparse.Namespace) -> int:
 
 def run_export(args: argparse.Namespace) -> int:
     """Write the self-contained C bundle."""
-    from symdae.codegen.export import export_bundle, write_bundle
-    from symdae.simulate import make_plan
-
     check_output_dir(args.output, "--output")
     system = load_model(args)
     if args.until <= system.t0:
         raise MethodError(f"--until {args.until:g} must be after the start time t0 = {system.t0:g}")
     # The bundle stores nothing: the run-size limits of simulate do not apply.
-    plan = make_plan(system, args.method, args.step, args.until, args.split, force=True)
+    options = RunOptions(args.method, args.step, args.until, force=True)
+    plan = make_plan(system, resolve_split(system, options.method, args.split or "declared", options.step), options)
     files = export_bundle(plan, t_end=args.until)
     out = write_bundle(files, args.output)
     print(f"{system.name}: wrote {len(files)} files to {out} ({method_label(requested_name(args.method), plan.method.name)}, "
@@ -56,7 +57,8 @@ def run_export(args: argparse.Namespace) -> int:
 def _method_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default="heerk4", help="integration method (default heerk4)")
     p.add_argument("--step", type=positive_float, default=1e-3, help="fixed step size h (default 1e-3)")
-    p.add_argument("--split", default=None, help="stiffness split for exponential methods (default: declared)")
+    p.add_argument("--split", default=None, help="stiffness split for exponential methods (compile: default the analysis's "
+                   "choice, as simulate; export: default declared, and only constant splits: the bundle bakes S)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -6,7 +6,7 @@ import argparse
 import json
 
 from symdae.cli.common import ProgressBar, add_model_args, finite_float, load_model, positive_float, positive_int
-from symdae.errors import UnknownVariableError
+from symdae.errors import SplitError, UnknownVariableError
 from symdae.fileio import check_output_file
 from symdae.model.system import System
 from symdae.runtime.limits import MAX_STEPS, MAX_STORED_BYTES
@@ -25,6 +25,7 @@ def _variables(text: str | None, system: System) -> list[str] | None:
 def run(args: argparse.Namespace) -> int:
     """``symdae simulate``: integrate, optionally write CSV/NPZ, a plot and a JSON summary."""
     from symdae.simulate import simulate
+    from symdae.splits import make_split
 
     if args.out:
         check_output_file(args.out, "--out", SAVE_SUFFIXES)
@@ -34,8 +35,13 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.plot, "--plot", plotting.PLOT_SUFFIXES)
     system = load_model(args)
     variables = _variables(args.vars, system)
+    split = args.split
+    if args.update_every is not None:
+        if split not in ("dominant", "relinearised"):
+            raise SplitError(f"--update-every applies to --split dominant or relinearised, not to {split or 'the default'}")
+        split = make_split(system, split, update_every=args.update_every)
     with ProgressBar(args.quiet) as progress:
-        sol = simulate(system, method=args.method, step=args.step, until=args.until, split=args.split,
+        sol = simulate(system, method=args.method, step=args.step, until=args.until, split=split,
                        backend=args.backend, every=args.every, progress=progress, stiff_param=args.stiff_param,
                        force=args.force)
     if args.out:
@@ -70,8 +76,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=positive_float, default=1e-3, help="fixed step size h (default 1e-3)")
     p.add_argument("--until", type=finite_float, default=10.0, help="end time (default 10)")
     p.add_argument("--split", default=None,
-                   help="stiffness split for exponential methods: declared (default), none, structural, column, block, "
-                   "full or auto (the choice of 'symdae analyze')")
+                   help="stiffness split for exponential methods. Default (or auto): the split 'symdae analyze' recommends "
+                   "for the model, method and step (computed once, cached under generated/splits/). Constant: declared, "
+                   "none, structural, column, block, full. Following the solution (updated in the C time loop): dominant "
+                   "(rank-r stiff part of J(t_n, x_n)), relinearised (S_n = J(t_n, x_n))")
+    p.add_argument("--update-every", type=positive_int, default=None, metavar="K",
+                   help="state-following splits: update S every K steps (default 1)")
     p.add_argument("--stiff-param", default=None, metavar="NAME", help="stiffness parameter of the column split, e.g. Ks")
     p.add_argument("--backend", default="compiled", choices=["compiled", "python"],
                    help="compiled (generated C, default; cached under generated/) or python (NumPy reference)")

@@ -31,7 +31,7 @@ from pathlib import Path
 import casadi as ca
 
 from symdae import __version__
-from symdae.analysis.structure import Structure, output_structure
+from symdae.structure import Structure, output_structure
 from symdae.codegen.emit import model_sources, stepper_sources
 from symdae.codegen.functions import model_functions
 from symdae.errors import BuildError
@@ -118,7 +118,7 @@ def generate(system: System, structure: Structure | None = None) -> dict[str, st
     return {**model_sources(system, model_functions(system, st)), **stepper_sources()}
 
 
-def build_library(system: System, structure: Structure | None = None, root: Path | None = None, extra_manifest: Mapping[str, object] | None = None) -> Build:
+def build_library(system: System, structure: Structure | None = None, root: Path | None = None) -> Build:
     """Generate and compile (or reuse) the shared library of a system.
 
     Raises
@@ -163,7 +163,6 @@ def build_library(system: System, structure: Structure | None = None, root: Path
             "platform": platform.platform(),
             "build_seconds": round(time.perf_counter() - t0, 3),
             "note": "method, step and split are run-time data: this library serves any of them",
-            **(dict(extra_manifest) if extra_manifest else {}),
         }
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True), encoding="utf-8")
         os.chmod(tmp, default_mode(directory=True))  # mkdtemp's 0700 would survive the rename

@@ -4,7 +4,7 @@ Names say what they compute (acados habit): for a model ``rotor``
 
 * ``rotor_f(t, x, y) -> f``: the full right-hand side (the stepper subtracts ``S x``
   block by block, so one build serves every split);
-* per output phase ``k`` (see :class:`~symdae.analysis.structure.Structure`):
+* per output phase ``k`` (see :class:`~symdae.structure.Structure`):
   direct phases ``rotor_out<k>(t, x, y) -> y_k``; loop phases
   ``rotor_res<k>(t, x, y) -> g_L`` and ``rotor_jac<k>(t, x, y) -> (g_L, dg_L/dy_L)``
   (dense).  CasADi prunes each to the expressions it needs, so a direct phase of two
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from symdae.analysis.structure import Structure
+from symdae.structure import Structure
 from symdae.model.system import System
 
 

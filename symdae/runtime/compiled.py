@@ -12,21 +12,34 @@ from __future__ import annotations
 import ctypes as C
 import logging
 import time
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from symdae.codegen.build import Build, build_library
-from symdae.codegen.emit import CoefficientData, coefficient_data
+from symdae.codegen.build import Build
 from symdae.errors import FailureInfo, SolverError
-from symdae.runtime.c_types import D, Coeffs, Counts, Fail, Tableau, TableauStruct, TRACK_NX_MAX, check_layout, dptr, iptr
+from symdae.runtime.layout import (
+    FAILURE_CODES,
+    TRACK_NX_MAX,
+    CoefficientData,
+    Coeffs,
+    Counts,
+    D,
+    Fail,
+    Tableau,
+    TableauStruct,
+    check_layout,
+    dptr,
+    iptr,
+    plan_coefficients,
+)
 from symdae.runtime.coeff_table import pack_method
-from symdae.runtime.plan import Plan, RawResult, Segment, solver_error
+from symdae.runtime.plan import Plan, RawResult, solver_error
 
 log = logging.getLogger(__name__)
 
-_KINDS = {1: "divergence", 2: "newton", 3: "singular", 4: "split"}
 _PROGRESS = C.CFUNCTYPE(None, C.c_long, C.c_long)
 
 
@@ -44,13 +57,13 @@ def _load(library: Path) -> C.CDLL:
 
 
 def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[Coeffs, list[np.ndarray]]:
-    keep = [np.ascontiguousarray(a) for a in (data.c, data.zero_idx, data.az, data.bz, data.blk_size, data.blk_idx, data.blk_S, data.blk_E, data.blk_A, data.blk_B)]
+    keep = [np.ascontiguousarray(a) for a in (data.c, data.az, data.bz, data.blk_size, data.blk_idx, data.blk_S, data.blk_E, data.blk_A, data.blk_B)]
     # Empty arrays still need a valid pointer.
     keep = [a if a.size else np.zeros(1, dtype=a.dtype) for a in keep]
-    c, zi, az, bz, bs, bi, bS, bE, bA, bB = keep
+    c, az, bz, bs, bi, bS, bE, bA, bB = keep
     st = Coeffs(
         data.ns, data.h, dptr(c),
-        len(data.zero_idx), iptr(zi), dptr(az), dptr(bz),
+        dptr(az), dptr(bz),
         len(data.blk_size), iptr(bs), iptr(bi),
         dptr(bS), dptr(bE), dptr(bA), dptr(bB),
         plan.newton_tol, plan.newton_max_iter, plan.blowup, plan.blowup_y,
@@ -58,13 +71,7 @@ def _coeff_struct(data: CoefficientData, plan: Plan) -> tuple[Coeffs, list[np.nd
     return st, keep
 
 
-def plan_coefficients(plan: Plan, segment: Segment | None = None) -> CoefficientData:
-    """The coefficients of a segment (default: the first, step ``plan.h``) in the C block layout."""
-    seg = plan.segments[0] if segment is None else segment
-    return coefficient_data(plan.method.c, seg.h, plan.split.constant_S, plan.split.blocks(), seg.coefficients)
-
-
-def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # noqa: ANN001
+def run(plan: Plan, progress: Callable[[int, int], None] | None, build: Build) -> RawResult:
     """Integrate with the compiled stepper (contract: :mod:`symdae.runtime.plan`).
 
     Each segment is one ``sd_run`` call that continues from the previous one's end; the
@@ -72,8 +79,7 @@ def run(plan: Plan, progress=None, build: Build | None = None) -> RawResult:  # 
     """
     if plan.method.stage_count > 8:
         raise SolverError(f"method {plan.method.name} has {plan.method.stage_count} stages; the C stepper supports at most 8")
-    b = build or build_library(plan.system, plan.structure)
-    lib = _load(b.library)
+    lib = _load(build.library)
     model = C.c_void_p.in_dll(lib, "sd_the_model")
     sys_ = plan.system
     ny = max(sys_.n_y, 1)
@@ -135,6 +141,6 @@ class _Track:
 
 def _solver_error(plan: Plan, fail: Fail) -> SolverError:
     names = plan.system.y_names if fail.is_output else plan.system.x_names
-    kind = _KINDS.get(fail.kind, "unknown")
+    kind = FAILURE_CODES[fail.kind]
     info = FailureInfo(kind=kind, step=int(fail.step), time=float(fail.time), variable=names[fail.index], value=float(fail.value))
     return solver_error(plan, info)

@@ -20,8 +20,8 @@ import numpy as np
 from symdae.codegen.build import compile_shared
 from symdae.codegen.emit import stepper_sources
 from symdae.errors import SolverError
-from symdae.runtime.c_types import D, Tableau, TableauStruct
-from symdae.runtime.c_types import dptr as _dp
+from symdae.runtime.layout import D, Tableau, TableauStruct
+from symdae.runtime.layout import dptr as _dp
 from symdae.runtime.coeff_table import TableauData
 
 PHI_FILES = ("sd_phi.c", "sd_phi.h")

@@ -28,15 +28,59 @@ Contract of a backend ``run(plan, progress) -> RawResult``:
 
 from __future__ import annotations
 
+import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from symdae.analysis.split import Split
-from symdae.errors import FailureInfo, SolverError
-from symdae.analysis.structure import Structure
-from symdae.methods import Coefficients, Method
+from symdae.splits.types import Split
+from symdae.errors import FailureInfo, FailureKind, MethodError, SolverError
+from symdae.structure import Structure
+from symdae.methods import Coefficients, Method, get_method
 from symdae.model.system import System
+from symdae.runtime.limits import check_run_size
+from symdae.structure import newton_outputs, structure_of
+
+
+log = logging.getLogger(__name__)
+
+#: A state (output) whose magnitude exceeds this, relative to 1 + max|x0| (max|y0|), counts as diverged.
+BLOWUP_FACTOR = 1e8
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """What a user asks of one fixed-step run (validated on construction; immutable).
+
+    ``t0``/``x0`` default to the model's; ``force`` lifts the size limits of
+    :mod:`symdae.runtime.limits`.
+    """
+
+    method: Method
+    step: float
+    until: float
+    every: int = 1
+    newton_tol: float | None = None
+    newton_max_iter: int = 20
+    t0: float | None = None
+    x0: np.ndarray | None = None
+    force: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "method", self.method if isinstance(self.method, Method) else get_method(self.method))
+        object.__setattr__(self, "step", _positive(self.step, "step"))
+        if self.newton_tol is not None:
+            object.__setattr__(self, "newton_tol", _positive(self.newton_tol, "newton_tol"))
+        try:
+            every = float(self.every)
+        except (TypeError, ValueError):
+            raise MethodError(f"every must be a positive integer, got {self.every!r}") from None
+        if not every.is_integer() or every < 1:
+            raise MethodError(f"every must be a positive integer, got {self.every}")
+        object.__setattr__(self, "every", int(every))
+        if int(self.newton_max_iter) < 1:
+            raise MethodError(f"newton_max_iter must be >= 1, got {self.newton_max_iter}")
 
 
 @dataclass(frozen=True)
@@ -129,14 +173,111 @@ def suggestion(plan: Plan) -> str:
 def solver_error(plan: Plan, info: FailureInfo) -> SolverError:
     """The one message format for run failures, shared by both backends."""
     at = f"at step {info.step} (t = {info.time:.6g})"
-    if info.kind == "divergence":
+    if info.kind is FailureKind.DIVERGENCE:
         what = "output" if info.variable in plan.system.y_index else "state"
         msg = f"the solution diverged {at}: {what} '{info.variable}' = {info.value:.3g}"
-    elif info.kind == "split":
+    elif info.kind is FailureKind.SPLIT:
         msg = (f"the split '{plan.split.name}' could not be updated {at}: the reduced Jacobian is not finite or its "
                "dominant subspace degenerated")
-    elif info.kind == "singular":
+    elif info.kind is FailureKind.SINGULAR:
         msg = f"I - dg/dy is singular (not index 1 here) {at}, worst output '{info.variable}' = {info.value:.3g}"
     else:
         msg = f"simplified Newton did not converge in {plan.newton_max_iter} iterations {at}, worst output '{info.variable}' = {info.value:.3g}"
     return SolverError(f"{msg}; {suggestion(plan)}", info)
+
+
+def newton_tolerance(h: float, order: int) -> float:
+    """Default stopping tolerance of the stage Newton iterations.
+
+    Theorems 2.2.3/2.2.10 and Lemmas 2.4.2/2.4.4 of the thesis need the algebraic
+    equations solved to the local error of the method, ``O(h^(p+1))``.  We use
+    ``0.01 h^(p+1)`` (relative), clamped to ``[1e-12, 1e-6]``: below 1e-12 round-off
+    dominates (the rotor's loop has cond(I - g_y) ~ 4e3), above 1e-6 the method's accuracy would be spoiled for no gain.
+    """
+    return float(min(1e-6, max(1e-12, 0.01 * h ** (order + 1))))
+
+
+def make_plan(system: System, split: Split, options: RunOptions) -> Plan:
+    """Everything the backends need for one run, computed once (an immutable :class:`Plan`).
+
+    The run ends exactly at ``until``: when ``until - t0`` is not a whole number of steps
+    (to a relative 1e-9), the last step is shortened to reach it, with the method's
+    coefficients computed once more for that step.  ``t0``/``x0`` (default: the model's)
+    restart a run from another point; the consistent outputs are solved there.
+    """
+    m, h, until = options.method, options.step, options.until
+    t_start, x_start, n_full, h_last = check_request(system, options)
+    if h_last:
+        log.info("(until - t0) / step is not an integer: %d steps of %g and a last step of %.6g to end at t = %.12g",
+                 n_full, h, h_last, until)
+    if split.S.shape != (system.n_x, system.n_x):
+        raise MethodError(f"split '{split.name}': S is {split.S.shape}, the system has n_x = {system.n_x}")
+    S = split.constant_S
+    segments = tuple(Segment(hk, nk, m.coefficients(hk * S)) for hk, nk in ((h, n_full), (h_last, 1)) if nk and hk)
+    y0 = newton_outputs(system, t_start, x_start)
+    return Plan(
+        system=system,
+        method=m,
+        split=split,
+        segments=segments,
+        structure=structure_of(system),
+        t0=t_start,
+        t_end=float(until) if h_last else t_start + n_full * h,
+        x0=x_start,
+        y0=y0,
+        newton_tol=newton_tolerance(h, m.order) if options.newton_tol is None else options.newton_tol,
+        newton_max_iter=int(options.newton_max_iter),
+        blowup=BLOWUP_FACTOR * (1.0 + float(np.max(np.abs(x_start), initial=0.0))),
+        blowup_y=BLOWUP_FACTOR * (1.0 + float(np.max(np.abs(y0), initial=0.0))),
+        every=options.every,
+        h_max_hint=split.h_max,
+    )
+
+
+def check_request(system: System, options: RunOptions) -> tuple[float, np.ndarray, int, float]:
+    """Validate a run against a system before any expensive work (start point, end time, size).
+
+    Returns
+    -------
+    (t0, x0, n_full, h_last)
+        The start, the number of full steps and the length of a shortened last step (0 if none).
+    """
+    h, until = options.step, options.until
+    t_start, x_start = _start(system, options.t0, options.x0)
+    if not math.isfinite(until) or until <= t_start:
+        raise MethodError(f"end time --until {until} must be finite and after the start time t0 = {t_start:g}")
+    span = until - t_start
+    n_full = round(span / h)
+    if n_full < 1 or abs(n_full * h - span) > 1e-9 * span:
+        n_full = math.floor(span / h)
+        h_last = span - n_full * h
+    else:
+        h_last = 0.0
+    check_run_size(n_full + (1 if h_last else 0), options.every, system.n_x, system.n_y, options.force)
+    return t_start, x_start, n_full, h_last
+
+
+def _start(system: System, t0: float | None, x0: np.ndarray | None) -> tuple[float, np.ndarray]:
+    """The run's start ``(t0, x0)``: the model's, or validated user values (a restart)."""
+    t = system.t0 if t0 is None else float(t0)
+    if not math.isfinite(t):
+        raise MethodError(f"start time t0 must be finite, got {t0!r}")
+    if x0 is None:
+        return t, system.x0
+    x = np.array(x0, dtype=float)
+    if x.shape != (system.n_x,):
+        raise MethodError(f"x0 has shape {x.shape}; the model {system.name} has {system.n_x} states ({', '.join(system.x_names)})")
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise MethodError(f"x0 is not finite at state '{system.x_names[bad[0]]}' ({x[bad[0]]})")
+    return t, x
+
+
+def _positive(v: float, what: str) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise MethodError(f"{what} must be a number, got {v!r}") from None
+    if not math.isfinite(f) or f <= 0:
+        raise MethodError(f"{what} must be positive and finite, got {v!r}")
+    return f

@@ -9,7 +9,7 @@ Easy to read and trusted; the compiled C stepper checks itself against it.  One 
     N_i = f(t_n + c_i h, X_i, Y_i) - S X_i
     x_{n+1} = e^{hS} x_n + h sum_i B_i N_i,  y_{n+1} = solved at (t_{n+1}, x_{n+1})
 
-A split that follows the solution (:class:`~symdae.analysis.split.Tracking`) recomputes
+A split that follows the solution (:class:`~symdae.splits.types.Tracking`) recomputes
 ``S`` from the reduced Jacobian at the start of every ``update_every``-th step of a
 segment (the first step included), with the same algorithm as the C stepper, and the
 coefficients by :meth:`~symdae.methods.tableau.Method.coefficients` (augmented-matrix
@@ -27,9 +27,10 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg as sla
 
-from symdae.analysis.split import DominantPart, SplitKind, track_dominant
-from symdae.analysis.structure import equilibrate, reduced_jacobian
-from symdae.errors import FailureInfo, SolverError, SplitError, SymdaeError
+from symdae.splits.tracking import DominantPart, track_dominant
+from symdae.splits.types import SplitKind
+from symdae.structure import equilibrate, reduced_jacobian
+from symdae.errors import FailureInfo, FailureKind, SolverError, SplitError, SymdaeError
 from symdae.methods import Coefficients
 from symdae.runtime.plan import Plan, RawResult, solver_error
 
@@ -74,14 +75,14 @@ class _OutputSolver:
         Jy = np.asarray(self.jac(t, x, y))[np.ix_(idx, idx)]
         A = np.eye(len(idx)) - Jy
         if not np.all(np.isfinite(A)):
-            raise self._fail("singular", t, y, idx, step)
+            raise self._fail(FailureKind.SINGULAR, t, y, idx, step)
         rs, cs, B = equilibrate(A)
         with warnings.catch_warnings():
             # A singular matrix is reported below as a SolverError, not as a warning.
             warnings.simplefilter("ignore", sla.LinAlgWarning)
             lu = sla.lu_factor(B, check_finite=False)
         if not np.min(np.abs(np.diag(lu[0]))) > SINGULAR_PIVOT:
-            raise self._fail("singular", t, y, idx, step)
+            raise self._fail(FailureKind.SINGULAR, t, y, idx, step)
         for _ in range(plan.newton_max_iter):
             self.count.g += 1
             self.count.newton += 1
@@ -95,9 +96,9 @@ class _OutputSolver:
             if affine or np.max(rel) <= plan.newton_tol:
                 return
         worst = idx[int(np.argmax(rel))]
-        raise self._fail("newton", t, y, np.array([worst]), step)
+        raise self._fail(FailureKind.NEWTON, t, y, np.array([worst]), step)
 
-    def _fail(self, kind: str, t: float, y: np.ndarray, idx: np.ndarray, step: int) -> SolverError:
+    def _fail(self, kind: FailureKind, t: float, y: np.ndarray, idx: np.ndarray, step: int) -> SolverError:
         k = int(idx[0])
         info = FailureInfo(kind=kind, step=step, time=float(t), variable=self.system.y_names[k], value=float(y[k]))
         return solver_error(self.plan, info)
@@ -148,7 +149,7 @@ class _SplitState:
                     self._set(self.plan.method.coefficients(self.h * J))
             except (SymdaeError, np.linalg.LinAlgError) as exc:
                 log.debug("split update failed: %s", exc)
-                info = FailureInfo(kind="split", step=step, time=float(t), variable=self.plan.system.x_names[0], value=float(x[0]))
+                info = FailureInfo(kind=FailureKind.SPLIT, step=step, time=float(t), variable=self.plan.system.x_names[0], value=float(x[0]))
                 raise solver_error(self.plan, info) from None
         self.since += 1
 
@@ -233,5 +234,5 @@ def _check_divergence(plan: Plan, v: np.ndarray, names: tuple[str, ...], limit: 
     if finite.all() and mag.max(initial=0.0) <= limit:
         return
     k = int(np.argmax(mag))
-    info = FailureInfo(kind="divergence", step=step, time=float(t), variable=names[k], value=float(v[k]))
+    info = FailureInfo(kind=FailureKind.DIVERGENCE, step=step, time=float(t), variable=names[k], value=float(v[k]))
     raise solver_error(plan, info)

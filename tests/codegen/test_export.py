@@ -10,9 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.codegen.export import export_bundle, write_bundle
+from symdae.export import export_bundle, write_bundle
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.splits import make_split
 from symdae.model.loader import load
-from symdae.simulate import make_plan, simulate
+from symdae.simulate import simulate
 
 COMMITTED = Path("generated/rotor_heerk4_export")
 
@@ -30,10 +32,10 @@ def _run_bundle(folder: Path, t_end: float) -> np.ndarray:
 @pytest.mark.parametrize("method", ["heerk4", "herk4"])
 def test_bundle_matches_simulate(tmp_path, method):
     sys_ = load("models/rotor.toml")
-    plan = make_plan(sys_, method, 1e-3, 1.0)
+    plan = make_plan(sys_, make_split(sys_, "declared" if method.startswith("heerk") else "none"), RunOptions(method, 1e-3, 1.0))
     folder = write_bundle(export_bundle(plan, t_end=1.0), tmp_path / "bundle")
     header, data = _run_bundle(folder, 0.5)
-    sol = simulate(sys_, method, 1e-3, 0.5)
+    sol = simulate(sys_, method, 1e-3, 0.5, split="declared")
     assert header == ["t", *sys_.x_names, *sys_.y_names]
     ref = np.column_stack([sol.t, sol.x, sol.y])
     assert data.shape == ref.shape
@@ -51,7 +53,8 @@ def test_bundle_needs_no_heap_in_step():
 
 def test_committed_bundle_regenerates_identically():
     """Deterministic output: exporting again reproduces the committed deployment example."""
-    plan = make_plan(load("models/rotor.toml"), "heerk4", 1e-3, 10.0)
+    s = load("models/rotor.toml")
+    plan = make_plan(s, make_split(s, "declared"), RunOptions("heerk4", 1e-3, 10.0))
     files = export_bundle(plan, t_end=10.0)
     committed = {p.name for p in COMMITTED.iterdir() if p.is_file() and p.name != "rotor_sim"}
     assert committed == set(files)

@@ -40,7 +40,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from symdae.analysis.structure import reduced_rhs, solve_outputs
+from symdae.structure import reduced_rhs, solve_outputs
 from symdae.methods import Method, all_methods
 from symdae.model.submodel import SubmodelBuilder
 from symdae.model.system import System
@@ -73,7 +73,7 @@ def fit_slope(hs: np.ndarray, errs: np.ndarray) -> float:
 
 
 def grid_error(problem: Problem, method: Method, h: float) -> float:
-    sol = simulate(problem.system, method, step=h, until=T_END, backend="python")
+    sol = simulate(problem.system, method, step=h, until=T_END, backend="python", split="declared")
     ex = problem.exact(sol.t)
     assert sol.x.shape == ex.shape
     return float(np.max(np.abs(sol.x - ex)) / np.max(np.abs(ex)))
@@ -279,7 +279,7 @@ def test_dae_closed_form_satisfies_the_coupled_system() -> None:
         r, dr = (np.array(v).ravel() for v in fn(tk))
         assert np.max(np.abs(r)) < 1e-12 and np.max(np.abs(dr)) < 1e-11, (tk, r, dr)
     # A genuine algebraic loop, nonlinear in y, regular (index 1) along the solution.
-    from symdae.analysis.structure import output_structure
+    from symdae.structure import output_structure
 
     loops = [b for b in output_structure(system).blocks if b.loop]
     assert (

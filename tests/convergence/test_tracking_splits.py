@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from convergence.test_orders import H_EXP, dae_problem, fit_slope, linear_problem
-from symdae.analysis.split import SplitKind, dominant_rank, make_split
+from symdae.splits import SplitKind, make_split
+from symdae.splits.tracking import dominant_rank
 from symdae.errors import SplitError
 from symdae.methods import all_methods
 from symdae.model.loader import load

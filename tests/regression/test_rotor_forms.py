@@ -26,7 +26,7 @@ rn = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rn)  # type: ignore[union-attr]
 
 loader = pytest.importorskip("symdae.model.loader")
-from symdae.analysis.structure import reduced_jacobian, reduced_rhs, solve_outputs  # noqa: E402
+from symdae.structure import reduced_jacobian, reduced_rhs, solve_outputs  # noqa: E402
 
 KS_VALUES = (3.0e4, 3.0e5, 3.0e6)
 #: Table 3.4.7 (largest eigenvalue moduli of the monolithic system at t = 0); 3e8 measured.
@@ -141,7 +141,7 @@ def test_omega_s(Ks):
 
 def _linearised_moduli(system) -> np.ndarray:
     try:
-        from symdae.analysis.structure import linearised_eigenvalues
+        from symdae.structure import linearised_eigenvalues
     except ImportError:  # pragma: no cover - fall back to finite differences
         J = rn.jacobian_fd(lambda x: reduced_rhs(system, system.t0, x), system.x0)
         return np.sort(np.abs(np.linalg.eigvals(J)))[::-1]

@@ -102,6 +102,6 @@ def test_heat_structural_split_far_beyond_explicit_limit():
     assert not _runs(system, "herk4", 2 * h_explicit, until=1.0)
     h = 100 * h_explicit  # ~0.27
     sol = simulate(system, "heerk4", step=h, until=10.0 - 10.0 % h + h, split=split)
-    ref = simulate(system, "herk4", step=h_explicit / 2, until=float(sol.t[-1]), every=200)
+    ref = simulate(system, "herk4", step=h_explicit / 2, until=float(sol.t[-1]), every=200, split="declared")
     # same final temperatures as an accurate explicit run (to the error of a large step)
     assert np.max(np.abs(sol.x[-1] - ref.x[-1])) < 1e-2 * np.max(np.abs(ref.x[-1]))

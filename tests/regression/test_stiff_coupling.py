@@ -25,7 +25,7 @@ import scipy.linalg as sla
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from symdae.analysis.structure import check, newton_outputs, reduced_jacobian
+from symdae.structure import check, newton_outputs, reduced_jacobian
 from symdae.errors import IndexError1, SolverError
 from symdae.model.loader import load
 from symdae.model.submodel import SubmodelBuilder
@@ -124,7 +124,7 @@ def test_fourth_order_with_the_declared_split() -> None:
     hs = np.array([4e-3, 2e-3, 1e-3, 5e-4])
     errs = []
     for h in hs:
-        sol = simulate(s, "heerk4", step=h, until=1.0)
+        sol = simulate(s, "heerk4", step=h, until=1.0, split="declared")
         errs.append(np.max(rel_rms(sol.x, exact_states(s.parameters, sol.t))))
     order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     assert order > 3.7, (errs, order)
@@ -178,7 +178,7 @@ def test_badly_scaled_linear_loops(n: int, seed: int, row_decades: float, col_de
 
     assert backward_ok(rep.y0)
     # The stage Newton of the reference backend solves the same loop at every stage.
-    sol = simulate(s, "herk4", step=0.1, until=0.3, backend="python")
+    sol = simulate(s, "herk4", step=0.1, until=0.3, backend="python", split="declared")
     assert all(backward_ok(y) for y in sol.y)
 
 
@@ -199,7 +199,7 @@ def test_singular_loop_is_refused() -> None:
     with pytest.raises(IndexError1, match=r"loop \[C\.c\].*not index 1"):
         check(s)
     with pytest.raises(IndexError1):
-        simulate(s, "herk1", step=0.1, until=1.0)
+        simulate(s, "herk1", step=0.1, until=1.0, split="declared")
 
 
 def test_loop_without_solution_stops_with_a_solver_error() -> None:

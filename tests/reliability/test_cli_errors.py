@@ -28,7 +28,8 @@ import pytest
 from symdae.cli import build_parser, main
 from symdae.errors import MethodError, SymdaeError
 from symdae.model.loader import load
-from symdae.simulate import make_plan
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.splits import make_split
 
 ROOT = Path(__file__).resolve().parents[2]
 TANKS = str(ROOT / "models" / "water_tanks.toml")
@@ -146,13 +147,14 @@ def test_every_listed_subcommand_is_covered() -> None:
 @pytest.mark.parametrize("step", [0.0, -1.0, math.nan, math.inf, "abc"])
 def test_api_rejects_bad_step(step: object) -> None:
     with pytest.raises(MethodError, match="step must be"):
-        make_plan(load(TANKS), "herk1", step, 1.0)  # type: ignore[arg-type]
+        RunOptions("herk1", step, 1.0)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("until", [-1.0, 0.0, math.nan, math.inf])
 def test_api_rejects_bad_until(until: float) -> None:
     with pytest.raises(MethodError, match="after the start time"):
-        make_plan(load(TANKS), "herk1", 0.1, until)
+        system = load(TANKS)
+        make_plan(system, make_split(system, "none"), RunOptions("herk1", 0.1, until))
 
 
 # ------------------------------------------------------------------------- console script

@@ -33,11 +33,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.analysis.structure import check
+from symdae.structure import check
 from symdae.errors import CouplingError, ExpressionError, ModelError, ParameterError, SymdaeError
 from symdae.model.loader import load
 from symdae.codegen.build import has_compiler
-from symdae.simulate import make_plan, simulate
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
+from symdae.splits import make_split
 
 requires_cc = pytest.mark.skipif(not has_compiler(), reason="no C compiler")
 
@@ -198,7 +200,7 @@ def _load_and_use(path: Path, overrides: dict, structure: bool) -> None:
     system = load(path, **overrides)
     if structure:
         check(system)
-        make_plan(system, "herk1", 0.1, 1.0)
+        make_plan(system, make_split(system, "none"), RunOptions("herk1", 0.1, 1.0))
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=_marks(c.bug)) for c in TOML_CASES])
@@ -361,7 +363,7 @@ def test_system_without_states_is_valid(form: str, backend: str, tmp_path: Path)
     assert system.n_x == 0 and system.y_names in (("a.y", "b.w"),)
     rep = check(system)
     assert rep.index1 and rep.eigenvalues.size == 0
-    sol = simulate(system, "heerk4", 0.25, 1.0, backend=backend)
+    sol = simulate(system, "heerk4", 0.25, 1.0, backend=backend, split="declared")
     assert sol.x.shape == (5, 0)
     np.testing.assert_allclose(sol["a.y"], 3.0 * sol.t, rtol=1e-14)
     np.testing.assert_allclose(sol["b.w"], (3.0 * sol.t) ** 2 + 1, rtol=1e-14)

@@ -92,7 +92,7 @@ def singular() -> System:
 
 def _run(system: System, backend: str, **kw) -> SolverError:  # noqa: ANN003
     with pytest.raises(SolverError) as exc:
-        simulate(system, backend=backend, **kw)
+        simulate(system, backend=backend, **kw, split="declared")
     return exc.value
 
 
@@ -144,7 +144,7 @@ def test_backends_report_the_same_failure(fault: str) -> None:
 def test_divergence_is_at_the_first_step_past_the_threshold(backend: str) -> None:
     """Four steps run fine (x = 101^4 < 2e8); the fifth is reported, with its value."""
     system = _linear()
-    ok = simulate(system, "herk1", 0.1, 0.4, backend=backend)
+    ok = simulate(system, "herk1", 0.1, 0.4, backend=backend, split="declared")
     assert ok.x[-1, 0] == pytest.approx(101.0**4, rel=1e-12) and ok.x[-1, 0] < BLOWUP_FACTOR * 2
     info = _run(system, backend, method="herk1", step=0.1, until=2.0).info
     assert info.value == pytest.approx(101.0**5, rel=1e-12) and info.time == pytest.approx(0.5)
@@ -153,11 +153,11 @@ def test_divergence_is_at_the_first_step_past_the_threshold(backend: str) -> Non
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_singular_is_met_during_the_run_not_at_t0(backend: str) -> None:
     """y = x y + 1 is index 1 at t0 (1 - g_y = 1) and until x reaches 1: y = 1 / (1 - x)."""
-    from symdae.analysis.structure import check
+    from symdae.structure import check
 
     system = singular()
     assert check(system).index1
-    sol = simulate(system, "herk1", 0.25, 0.75, backend=backend)
+    sol = simulate(system, "herk1", 0.25, 0.75, backend=backend, split="declared")
     np.testing.assert_allclose(sol["a.y"], 1.0 / (1.0 - sol["a.x"]), rtol=1e-12)
     info = _run(system, backend, method="herk1", step=0.25, until=2.0).info
     assert info.kind == "singular" and info.time == 1.0 and info.value == pytest.approx(4.0)
@@ -228,7 +228,7 @@ def test_failed_cli_run_writes_no_output(backend: str, tmp_path: Path, monkeypat
 
 @pytest.fixture(scope="module")
 def small_solution():
-    return simulate(load(ROOT / "models" / "water_tanks.toml"), "herk4", 0.1, 1.0, backend="python")
+    return simulate(load(ROOT / "models" / "water_tanks.toml"), "herk4", 0.1, 1.0, backend="python", split="declared")
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])

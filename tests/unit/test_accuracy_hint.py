@@ -1,5 +1,5 @@
 """``symdae analyze``: h_max is labelled as the linear-stability bound and an accuracy hint
-h_acc stands beside it (issue 10, part 4; formulas in :mod:`symdae.analysis.report`)."""
+h_acc stands beside it (issue 10, part 4; formulas in :mod:`symdae.analysis.prediction`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.analysis.report import ACCURACY_TARGET, analyze, forcing_resolution, predict_h_accuracy
+from symdae.analysis.choice import analyze
+from symdae.analysis.prediction import ACCURACY_TARGET, forcing_resolution, predict_h_accuracy
 from symdae.cli import main
 from symdae.methods import get_method
 from symdae.model.loader import load
@@ -25,7 +26,10 @@ def two_masses_analysis():  # noqa: ANN201
 
 def test_two_masses_accuracy_hint_is_finite_and_below_the_stability_bound(two_masses_analysis) -> None:  # noqa: ANN001
     rep = two_masses_analysis
-    chosen = rep.chosen_candidate
+    # The frozen block split (the old choice): the user's "h_max >= 10" (no time-scale separation here, so the
+    # recommendation at h = 1e-3 is the cheapest stable split, 'none').
+    assert rep.chosen == "none"
+    chosen = rep.candidate("block")
     assert chosen.h_max_capped and chosen.h_max >= 10  # the user's "h_max >= 10"
     assert math.isfinite(chosen.h_accuracy) and not chosen.h_accuracy_capped
     assert 0 < chosen.h_accuracy < chosen.h_max / 100
@@ -41,7 +45,7 @@ def test_two_masses_json_labels_the_stability_bound(two_masses_analysis) -> None
     assert d["h_max_kind"].startswith("linear-stability bound") and "not an accuracy bound" in d["h_max_kind"]
     assert d["accuracy"]["target"] == ACCURACY_TARGET
     assert "not visible in J" in d["accuracy"]["forcing"]
-    chosen = next(c for c in d["candidates"] if c["name"] == d["chosen"])
+    chosen = next(c for c in d["candidates"] if c["name"] == d["chosen"]["name"])
     assert chosen["h_accuracy"] < chosen["h_max"]
 
 

@@ -7,14 +7,17 @@ import pytest
 from symdae.errors import LimitError, MethodError
 from symdae.model.loader import load
 from symdae.runtime.limits import MAX_STEPS, MAX_STORED_BYTES, check_run_size, stored_rows
-from symdae.simulate import make_plan, simulate
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
+from symdae.splits import make_split
 
 TANKS = "models/water_tanks.toml"
 
 
 @pytest.mark.parametrize(("n_steps", "every"), [(10, 1), (10, 3), (10, 5), (1, 7), (12, 4)])
 def test_stored_rows_matches_the_plan_grid(n_steps: int, every: int) -> None:
-    plan = make_plan(load(TANKS), "herk1", 0.5, 0.5 * n_steps, every=every)
+    s = load(TANKS)
+    plan = make_plan(s, make_split(s, "none"), RunOptions("herk1", 0.5, 0.5 * n_steps, every=every))
     assert plan.n_steps == n_steps
     assert stored_rows(n_steps, every) == len(plan.grid_indices)
 
@@ -33,7 +36,7 @@ def test_limits_at_the_boundary() -> None:
 
 def test_api_refuses_too_many_steps_naming_the_options() -> None:
     with pytest.raises(LimitError) as exc:
-        simulate(load(TANKS), "herk1", 1e-3, 1e9)
+        simulate(load(TANKS), "herk1", 1e-3, 1e9, split="declared")
     msg = str(exc.value)
     assert isinstance(exc.value, MethodError)
     assert "1e+12 steps" in msg and "--step" in msg and "--until" in msg and "force=True" in msg and "\n" not in msg
@@ -41,11 +44,12 @@ def test_api_refuses_too_many_steps_naming_the_options() -> None:
 
 def test_api_refuses_too_much_stored_output() -> None:
     with pytest.raises(LimitError) as exc:
-        simulate(load(TANKS), "herk1", 1e-4, 1e5, every=1)
+        simulate(load(TANKS), "herk1", 1e-4, 1e5, every=1, split="declared")
     msg = str(exc.value)
     assert "GiB" in msg and "--every" in msg and "--step" in msg and "--until" in msg
 
 
 def test_force_lifts_the_limits_in_the_plan() -> None:
-    plan = make_plan(load(TANKS), "herk1", 1e-3, 1e9, force=True)
+    s = load(TANKS)
+    plan = make_plan(s, make_split(s, "none"), RunOptions("herk1", 1e-3, 1e9, force=True))
     assert plan.n_steps == 10**12

@@ -2,7 +2,7 @@
 whose message names the file, the submodel and the field or variable.
 
 Table-driven: each case is a small TOML text written to ``tmp_path``; the test loads it
-(and, for the structure cases, runs ``symdae.analysis.structure.check``) and asserts the
+(and, for the structure cases, runs ``symdae.structure.check``) and asserts the
 error class and the substrings the message must contain.  Python-form model files
 (``build(**params) -> System``) are covered at the end.
 
@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import pytest
 
-from symdae.analysis.structure import check
+from symdae.structure import check
 from symdae.cli.common import parse_set
 from symdae.errors import CouplingError, ExpressionError, IndexError1, ModelError, ParameterError, SymdaeError
 from symdae.model.loader import load

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symdae.analysis.structure import check, reduced_rhs
+from symdae.structure import check, reduced_rhs
 from symdae.errors import ModelError, ParameterError
 from symdae.model.builder import ModelBuilder
 from symdae.model.loader import load

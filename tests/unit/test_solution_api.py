@@ -46,11 +46,11 @@ def test_save_rejects_an_unknown_variable(tmp_path) -> None:
 
 
 def test_simulate_carries_requested_method_and_tableau() -> None:
-    sol = simulate(load(TANKS), method=" HEERK4 ", step=0.1, until=0.5, backend="python")
+    sol = simulate(load(TANKS), method=" HEERK4 ", step=0.1, until=0.5, backend="python", split="declared")
     assert (sol.method, sol.tableau, sol.method_label) == ("heerk4", "hochost4", "heerk4 (hochost4)")
     summary = sol.summary()
     assert summary["method"] == "heerk4" and summary["tableau"] == "hochost4"
-    same = simulate(load(TANKS), method="hochost4", step=0.1, until=0.5, backend="python")
+    same = simulate(load(TANKS), method="hochost4", step=0.1, until=0.5, backend="python", split="declared")
     assert same.method_label == "hochost4"
 
 

@@ -1,12 +1,12 @@
-"""Split strategies (symdae.analysis.split) and the split analysis (symdae.analysis.report).
+"""Split strategies (symdae.splits) and the split analysis (symdae.analysis.choice).
 
-* every strategy reproduces the model: ``S x + fbar(t, x, y) = f(t, x, y)`` at random points,
-  for every shipped model;
+* every strategy builds a finite ``S`` of the right shape for every shipped model, and a
+  state-following split's ``S`` at ``(t0, x0)`` is what it uses there (``split_at``);
 * ``structural`` finds the whole discrete operator of models/heat.py;
 * ``column`` with ``stiff_param=Ks`` on the monolithic rotor finds the 7th column
   ``~ ws^2 (0, ..., -0.18, 0, 705.5, 705.5, 705.5, 705.5, -681.8)`` (models/rotor.toml header);
 * clear errors for an unknown strategy / stiffness parameter;
-* ``auto`` reports its choice with a reason.
+* the analysis recommends a split for a step, with a reason (``auto`` and the default).
 """
 
 from __future__ import annotations
@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.analysis.report import analyze, predict_h_max
-from symdae.analysis.structure import reduced_jacobian, solve_outputs
-from symdae.analysis.split import CANDIDATES, STRATEGIES, fbar_function, make_split
+from symdae.analysis.choice import analyze, recommended_split
+from symdae.analysis.prediction import predict_h_max
+from symdae.splits import CANDIDATES, STRATEGIES, SplitKind, make_split, split_at
+from symdae.structure import reduced_jacobian, reduced_jacobian_at, solve_outputs
 from symdae.errors import SplitError
 from symdae.methods import get_method
 from symdae.model.loader import load
@@ -37,23 +38,24 @@ def systems():
 
 @pytest.mark.parametrize("model", SHIPPED)
 @pytest.mark.parametrize("strategy", [s for s in CANDIDATES])
-def test_every_split_reproduces_the_model(systems, model, strategy):
+def test_every_strategy_builds_a_split(systems, model, strategy):
     system = systems[model]
-    split = make_split(system, strategy, stiff_param=STIFF[model])
+    try:
+        split = make_split(system, strategy, stiff_param=STIFF[model])
+    except SplitError as exc:
+        # a dominant part needs a spectral gap: the tanks and the heat rod have none
+        assert strategy == "dominant" and model in ("water_tanks.toml", "heat.py"), exc
+        return
     assert split.S.shape == (system.n_x, system.n_x) and split.name == strategy and split.reason
-    fbar = fbar_function(system, split)
-    rng = np.random.default_rng(7)
-    for _ in range(5):
-        t = rng.uniform(0, 10)
-        x = system.x0 + 0.1 * rng.standard_normal(system.n_x)
-        y = rng.standard_normal(system.n_y)
-        f = system.rhs(t, x, y)
-        rebuilt = split.S @ x + np.array(fbar(t, x, y), dtype=float).ravel()
-        assert np.allclose(rebuilt, f, rtol=1e-12, atol=1e-10 * (1 + np.max(np.abs(f)))), (model, strategy)
+    assert np.all(np.isfinite(split.S))
+    if split.kind is not SplitKind.CONSTANT:
+        np.testing.assert_allclose(split_at(split, reduced_jacobian_at(system)), split.S, rtol=1e-10,
+                                   atol=1e-12 * np.max(np.abs(split.S)))
 
 
 def test_registry_has_every_strategy():
-    assert set(STRATEGIES) == {"declared", "none", "structural", "column", "block", "full", "relinearised", "dominant", "auto"}
+    assert set(STRATEGIES) == {"declared", "none", "structural", "column", "block", "full", "relinearised", "dominant"}
+    assert set(CANDIDATES) == set(STRATEGIES)
 
 
 def test_structural_finds_the_whole_discrete_operator():
@@ -132,19 +134,37 @@ def test_parameter_the_jacobian_does_not_depend_on(systems):
         make_split(systems["rotor_monolithic.toml"], "column", stiff_param="phi1_0")
 
 
-def test_auto_reports_choice_and_reason(systems):
+def test_recommendation_reports_choice_and_reason(tmp_path):
     system = load(MODELS / "heat.py", n=20)
-    split = make_split(system, "auto", method="heerk4", samples=1)
-    assert split.name.startswith("auto:") and "auto chose" in split.reason and "h_max" in split.reason
+    split = recommended_split(system, "heerk4", 1e-2, root=tmp_path)
+    assert "chosen by the analysis" in split.reason and "h_max" in split.reason
     assert split.h_max and split.h_max > 0
-    # the structural split is exact for the stiff operator, block-diagonal and cheapest among the ties
-    assert split.name == "auto:structural"
+    # The structural split holds the Laplacian but leaves the heater's coupling into the stiff
+    # modes explicit (leak ~1 %), and so does the column split (~2e-4), which at h rho = 1.75
+    # is too much for an order-4 method; full (J at t0: the rod is linear) leaks nothing.
+    assert split.name == "full"
+    # cached: the second call reads the file and rebuilds the same split
+    (cache,) = (tmp_path / "splits").iterdir()
+    again = recommended_split(system, "heerk4", 1e-2, root=tmp_path)
+    assert again.name == split.name and again.reason == split.reason
+    np.testing.assert_array_equal(again.S, split.S)
+
+
+def test_rotor_recommendation_follows_the_solution():
+    """The rotor's stiffness is created by the coupling and moves with the hub: the frozen
+    splits leak it at later samples, the dominant split tracks it."""
+    rep = analyze(load(MODELS / "rotor.toml", Ks=3e6), "heerk4", step=1e-2, samples=3, preliminary=0.5)
+    assert rep.chosen == "dominant" and "leaves no stiffness explicit" in rep.reason
+    by = {c.name: c for c in rep.candidates}
+    assert by["dominant"].leak < 1e-6 and by["relinearised"].leak < 1e-10
+    assert by["full"].leak > 1e-4 and by["declared"].leak > 0.1
+    assert by["dominant"].h_max >= 1e-2
 
 
 def test_analysis_json_matches_the_issue(systems):
     rep = analyze(systems["rotor.toml"], method="heerk4", stiff_param="Ks", samples=1)
     d = json.loads(json.dumps(rep.to_dict()))
-    assert d["chosen"] in [c["name"] for c in d["candidates"]]
+    assert d["chosen"]["name"] in [c["name"] for c in d["candidates"]] and d["chosen"]["reason"]
     for c in d["candidates"]:
         assert {"name", "h_max", "block_diagonal", "rho_S", "rho_J", "rho_remainder"} <= set(c)
     by = {c["name"]: c for c in d["candidates"]}
@@ -173,7 +193,7 @@ def test_cli_analyze_json_and_plots(tmp_path, capsys):
     rc = main(["analyze", str(MODELS / "water_tanks.toml"), "--json", "--samples", "1", "--plot", str(tmp_path)])
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["chosen"] and {c["name"] for c in d["candidates"]} == set(CANDIDATES)
+    assert d["chosen"]["name"] and {c["name"] for c in d["candidates"]} == set(CANDIDATES) - {"dominant"}
     for name in ("spectra.png", "rho_R.png", "stability_regions.png"):
         assert (tmp_path / name).stat().st_size > 1000
 
@@ -182,7 +202,7 @@ def test_cli_analyze_text_and_bad_requests(capsys):
     from symdae.cli import main
 
     assert main(["analyze", str(MODELS / "water_tanks.toml"), "--samples", "1"]) == 0
-    assert "chosen:" in capsys.readouterr().out
+    assert "chosen for h = 0.001:" in capsys.readouterr().out
     assert main(["analyze", str(MODELS / "rotor.toml"), "--stiff-param", "Kz"]) == 2
     assert "unknown stiffness parameter 'Kz'" in capsys.readouterr().err
     assert main(["simulate", str(MODELS / "water_tanks.toml"), "--split", "diagonal", "--quiet"]) == 2

@@ -1,4 +1,4 @@
-"""Structure of the algebraic part (symdae.analysis.structure).
+"""Structure of the algebraic part (symdae.structure).
 
 * A 3-submodel system built with the Python API, with one 2-loop, one self-loop and two
   direct outputs: loops are the strongly connected components, blocks are in topological
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symdae.analysis.structure import COND_LIMIT, check, newton_outputs, output_structure, reduced_jacobian, reduced_rhs
+from symdae.structure import COND_LIMIT, check, newton_outputs, output_structure, reduced_jacobian, reduced_rhs
 from symdae.errors import IndexError1
 from symdae.model.loader import load
 from symdae.model.submodel import SubmodelBuilder

@@ -68,8 +68,6 @@ typedef struct {
     int ns;                  /* stages */
     double h;
     const double* c;         /* [ns] */
-    int nzero;               /* states with zero rows/columns of S */
-    const int* zero_idx;     /* [nzero] */
     const double* az;        /* [ns*ns] row-major scalar a_ij */
     const double* bz;        /* [ns] scalar b_i */
     int nblk;                /* dense blocks of S */

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from symdae.errors import FailureInfo, IndexError1, ModelError, SolverError
+from symdae.errors import FailureInfo, FailureKind, IndexError1, ModelError, SolverError
 from symdae.model.system import System
 
 log = logging.getLogger(__name__)
@@ -258,7 +258,7 @@ def _newton_loop(system: System, t: float, x: np.ndarray, y: np.ndarray, idx: np
         if np.all(np.abs(dy) <= scale):
             return
     worst = int(np.argmax(np.abs(r) / scale))
-    info = FailureInfo(kind="newton", step=0, time=float(t), variable=names[worst], value=float(y[idx[worst]]))
+    info = FailureInfo(kind=FailureKind.NEWTON, step=0, time=float(t), variable=names[worst], value=float(y[idx[worst]]))
     raise SolverError(
         f"{system.source}: Newton iteration for the consistent outputs of loop [{', '.join(names)}] at t={t:g} did not "
         f"converge in {max_iter} iterations (largest residual in '{names[worst]}'); check the output equations for a "
@@ -306,6 +306,24 @@ def reduced_jacobian(system: System, t: float, x: np.ndarray, y: np.ndarray | No
     if system.n_y == 0:
         return fx
     return fx + fy @ output_sensitivity(system, t, x, y)
+
+
+def consistent_point(system: System, t: float | None, x: np.ndarray | None) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(t, x, G(t, x))`` for a linearisation point (default ``(t0, x0)``)."""
+    t0 = system.t0 if t is None else float(t)
+    x0 = system.x0 if x is None else np.asarray(x, dtype=float)
+    if x0.shape != (system.n_x,):
+        raise ModelError(f"{system.source}: the linearisation point x has shape {x0.shape}, the system has n_x = {system.n_x}")
+    # The rotor's loop is ill-conditioned (cond ~ 4e3): a slightly looser tolerance than
+    # the default avoids Newton stagnating at round-off (cf. tests/regression/test_rotor_forms.py).
+    y0 = newton_outputs(system, t0, x0, tol=1e-11)
+    return t0, x0, y0
+
+
+def reduced_jacobian_at(system: System, t: float | None = None, x: np.ndarray | None = None) -> np.ndarray:
+    """``J = dF/dx`` of the reduced system at ``(t, x)`` (default ``(t0, x0)``)."""
+    t0, x0, y0 = consistent_point(system, t, x)
+    return reduced_jacobian(system, t0, x0, y0)
 
 
 def _require_finite(system: System, what: str, names: Sequence[str], values: np.ndarray) -> None:

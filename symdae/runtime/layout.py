@@ -1,0 +1,178 @@
+"""The C runtime's memory layout: the coefficient data of a run and the ctypes mirrors of the structs.
+
+One place for everything Python hands to the C stepper (``sd_stepper.h``, ``sd_phi.h``):
+:class:`CoefficientData` (a plan's coefficients in the block layout of ``sd_coeffs``), the
+ctypes mirrors (:class:`Coeffs`, :class:`Counts`, :class:`Fail`, :class:`Tableau`), whose
+field names are also what the deployment export writes (designated initialisers, so the
+order cannot drift), and :func:`check_layout`, which compares each mirror's size with
+``sizeof`` in the loaded library, so a header change that is not mirrored here fails
+loudly instead of corrupting memory.  Failure codes map to :class:`~symdae.errors.FailureKind`.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from symdae.errors import FailureKind, SymdaeError
+from symdae.methods import Coefficients
+from symdae.runtime.coeff_table import TableauData
+from symdae.runtime.plan import Plan, Segment
+
+D = C.POINTER(C.c_double)
+I = C.POINTER(C.c_int)  # noqa: E741
+
+
+def dptr(a: np.ndarray) -> C._Pointer:
+    """``double*`` into a contiguous float64 array."""
+    return a.ctypes.data_as(D)
+
+
+def iptr(a: np.ndarray) -> C._Pointer:
+    """``int*`` into a contiguous int32 array."""
+    return a.ctypes.data_as(I)
+
+
+class Tableau(C.Structure):
+    """``sd_tableau`` (sd_phi.h): a method's coefficient terms."""
+
+    _fields_ = [("ns", C.c_int), ("nc", C.c_int), ("pmax", C.c_int), ("c", D), ("start", I), ("w", D), ("k", I), ("ic", I)]
+
+
+class TableauStruct:
+    """An ``sd_tableau`` pointing into the arrays of a :class:`TableauData` (kept alive with it)."""
+
+    def __init__(self, tab: TableauData) -> None:
+        self._keep = [np.ascontiguousarray(a, dtype=dt) for a, dt in ((tab.c, float), (tab.start, np.int32), (tab.w, float), (tab.k, np.int32), (tab.ic, np.int32))]
+        c, start, w, k, ic = self._keep
+        self.struct = Tableau(tab.ns, len(c), tab.pmax, dptr(c), iptr(start), dptr(w), iptr(k), iptr(ic))
+
+    def __enter__(self) -> C._Pointer:
+        return C.byref(self.struct)
+
+    def __exit__(self, *exc: object) -> None:
+        self._keep.clear()
+
+
+#: ``SD_TRACK_NX_MAX`` of sd_stepper.h: state-following splits are compiled in up to this n_x.
+TRACK_NX_MAX = 64
+
+
+class Coeffs(C.Structure):
+    """``sd_coeffs`` (sd_stepper.h): the constant part of a run's coefficients and solver settings."""
+
+    _fields_ = [
+        ("ns", C.c_int), ("h", C.c_double), ("c", D),
+        ("az", D), ("bz", D),
+        ("nblk", C.c_int), ("blk_size", I), ("blk_idx", I),
+        ("blk_S", D), ("blk_E", D), ("blk_A", D), ("blk_B", D),
+        ("newton_tol", C.c_double), ("newton_max", C.c_int), ("blowup", C.c_double), ("blowup_y", C.c_double),
+    ]
+
+
+class Counts(C.Structure):
+    """``sd_counts``: work counters."""
+
+    _fields_ = [("newton", C.c_long), ("jac", C.c_long), ("f", C.c_long), ("g", C.c_long)]
+
+
+class Fail(C.Structure):
+    """``sd_fail``: where and why a run stopped."""
+
+    _fields_ = [("kind", C.c_int), ("step", C.c_long), ("time", C.c_double), ("is_output", C.c_int), ("index", C.c_int), ("value", C.c_double)]
+
+
+#: Mirrors in the order of ``sd_layout(which)`` in sd_stepper.c.
+_MIRRORS = (Coeffs, Counts, Fail, Tableau)
+
+
+def check_layout(lib: C.CDLL) -> None:
+    """Compare every mirror's size with the C ``sizeof`` (``sd_layout``) of a loaded library.
+
+    Raises
+    ------
+    SymdaeError
+        If a mirror does not match its C struct (the package's C and Python disagree).
+    """
+    lib.sd_layout.restype = C.c_long
+    lib.sd_layout.argtypes = [C.c_int]
+    for which, mirror in enumerate(_MIRRORS):
+        size = lib.sd_layout(which)
+        if size != C.sizeof(mirror):
+            raise SymdaeError(f"internal error: the ctypes mirror of {mirror.__name__} has {C.sizeof(mirror)} bytes, "
+                              f"the C struct {size}; symdae/runtime/c_types.py and sd_stepper.h disagree")
+
+
+#: ``sd_fail.kind`` codes (``SD_FAIL_*`` of sd_stepper.h).
+FAILURE_CODES = {1: FailureKind.DIVERGENCE, 2: FailureKind.NEWTON, 3: FailureKind.SINGULAR, 4: FailureKind.SPLIT}
+
+
+@dataclass(frozen=True)
+class CoefficientData:
+    """Coefficients in the block layout of ``sd_coeffs`` (see sd_stepper.h)."""
+
+    ns: int
+    h: float
+    c: np.ndarray
+    az: np.ndarray
+    bz: np.ndarray
+    blk_size: np.ndarray
+    blk_idx: np.ndarray
+    blk_S: np.ndarray
+    blk_E: np.ndarray
+    blk_A: np.ndarray
+    blk_B: np.ndarray
+
+
+def coefficient_data(c: Sequence[float], h: float, S: np.ndarray, blocks: Sequence[np.ndarray], cf: Coefficients) -> CoefficientData:
+    """Split dense coefficient matrices into the zero-S group (scalars) and dense blocks.
+
+    On states where ``S`` is zero every coefficient is a scalar multiple of the identity
+    (``phi_k(0) = I/k!``), identical for all such states: they are stored once.
+    """
+    ns = len(c)
+    zero, dense = [], []
+    for b in blocks:
+        b = np.asarray(b)
+        (zero if not np.any(S[np.ix_(b, b)]) else dense).append(b)
+    q = int(zero[0][0]) if zero else None
+    az = np.zeros((ns, ns))
+    bz = np.zeros(ns)
+    if q is not None:
+        for i in range(ns):
+            for j in range(i):
+                az[i, j] = cf.A[i][j][q, q]
+            bz[i] = cf.B[i][q, q]
+    mats_S, mats_E, mats_A, mats_B = [], [], [], []
+    for b in dense:
+        ix = np.ix_(b, b)
+        mats_S.append(S[ix].ravel())
+        mats_E.extend([np.asarray(cf.E[i])[ix].ravel() for i in range(ns)] + [np.asarray(cf.E_end)[ix].ravel()])
+        m = len(b)
+        for i in range(ns):
+            for j in range(ns):
+                mats_A.append(np.asarray(cf.A[i][j])[ix].ravel() if j < i else np.zeros(m * m))
+        mats_B.extend(np.asarray(cf.B[i])[ix].ravel() for i in range(ns))
+    cat = lambda parts: np.concatenate(parts) if parts else np.zeros(0)  # noqa: E731
+    return CoefficientData(
+        ns=ns,
+        h=float(h),
+        c=np.asarray(c, dtype=float),
+        az=az,
+        bz=bz,
+        blk_size=np.array([len(b) for b in dense], dtype=np.int32),
+        blk_idx=(np.concatenate(dense) if dense else np.zeros(0)).astype(np.int32),
+        blk_S=cat(mats_S),
+        blk_E=cat(mats_E),
+        blk_A=cat(mats_A),
+        blk_B=cat(mats_B),
+    )
+
+
+def plan_coefficients(plan: Plan, segment: Segment | None = None) -> CoefficientData:
+    """The coefficients of a segment (default: the first, step ``plan.h``) in the C block layout."""
+    seg = plan.segments[0] if segment is None else segment
+    return coefficient_data(plan.method.c, seg.h, plan.split.constant_S, plan.split.blocks(), seg.coefficients)

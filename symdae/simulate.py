@@ -177,4 +177,5 @@ def simulate(
         backend=backend,
         parameters=dict(system.parameters),
         tableau=plan.method.name,
+        split_reason=plan.split.reason,
     )

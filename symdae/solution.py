@@ -62,6 +62,8 @@ class Solution:
         Parameter values of the model.
     tableau
         The canonical name of the method's tableau (``hochost4``); empty when unknown.
+    split_reason
+        How the split was found (for the default split: the analysis's reason for its choice).
 
     ``sol[name]`` is the column of a state or output by global name (or ``t``); an
     unknown name raises :class:`~symdae.errors.UnknownVariableError`, a ``KeyError``.
@@ -80,6 +82,7 @@ class Solution:
     backend: str
     parameters: Mapping[str, float] = field(default_factory=dict)
     tableau: str = ""
+    split_reason: str = ""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -126,6 +129,7 @@ class Solution:
             "tableau": self.tableau,
             "step": self.step,
             "split": self.split,
+            "split_reason": self.split_reason,
             "backend": self.backend,
             "t0": float(self.t[0]),
             "t_end": float(self.t[-1]),

@@ -4,10 +4,12 @@
  * ---------------------------
  * Scaling and modified squaring, Skaflestad & Wright, "The scaling and modified squaring
  * method for matrix functions related to the exponential", Appl. Numer. Math. 59 (2009):
- *   1. X = Z / 2^s with ||X||_1 <= theta(p, d);
+ *   1. X = Z / 2^s with alpha(X) <= theta(p, d), alpha(X) = min(||X||_1, max(||X^2||_1^(1/2),
+ *      ||X^3||_1^(1/3))) <= ||X||_1 (Al-Mohy & Higham 2009, see power_alpha);
  *   2. T_p(X) = sum_{j=0}^{d} X^j / (j+p)!, the degree-d Taylor polynomial of phi_p,
- *      evaluated by Paterson & Stockmeyer (SIAM J. Comput. 2, 1973): with q = sqrt(d)
- *      powers X^2..X^q and Horner's rule in X^q it costs (q-1) + (d/q - 1) products;
+ *      evaluated by Paterson & Stockmeyer (SIAM J. Comput. 2, 1973): with q = ceil(sqrt(d))
+ *      powers X^2..X^q (X^2, X^3 are the scaled Z^2, Z^3 of step 1) and Horner's rule in
+ *      X^q it costs (q-1) + (d/q - 1) products;
  *   3. T_k = X T_{k+1} + I/k!, k = p-1..0 (p products). T_k is then exactly the Taylor
  *      polynomial of phi_k of degree d + p - k; the recurrence is stable since ||X|| is small;
  *   4. s times the doubling relations (ibid., eq. (3.3)); product count p + 1 each:
@@ -20,7 +22,7 @@
  * of the Paterson-Stockmeyer-optimal set {6, 9, 12, 16}, theta(p, d) is the largest theta with
  *      max_k  k! e^theta  sum_{j > d+p-k} theta^j / (j+k)!  <=  u = 2^-53,
  * a bound on the relative truncation error ||phi_k(X) - T_k(X)|| / ||phi_k(X)|| for
- * ||X||_1 <= theta: the numerator is bounded termwise and ||phi_k(X)|| >= rho(phi_k(X)) >=
+ * alpha(X) <= theta: the numerator is bounded termwise and ||phi_k(X)|| >= rho(phi_k(X)) >=
  * min_{|z| <= theta} |phi_k(z)| >= e^-theta / k! (checked numerically on |z| = theta in the
  * tests; the table is recomputed there by symdae.runtime.phi_c.taylor_theta). The kernel takes
  * the (d, s) of least product count (q - 1) + (d/q - 1) + p + s (p + 1), fewer squarings on ties.
@@ -40,7 +42,8 @@
  *   - exp:  a_0 = e^mu cosh r, b_0 = e^mu sinh(r)/r, r = sqrt(delta) (cos, sin for delta < 0),
  *           sinh(r)/r by its series for |delta| <= 1, as (e^l1 - e^l2)/(2r) for real r >= 1;
  *   - rho <= 2: Taylor series phi_k(Z) = sum_j Z^j/(j+k)! in the algebra spanned by I, N
- *           (Z^j = alpha_j I + beta_j N), 30 terms (remainder < 2^30/30! relative);
+ *           (Z^j = alpha_j I + beta_j N), at most 30 terms (2^30 31/30! < 1e-22), fewer
+ *           for smaller rho (see pair_coeffs);
  *   - rho > 2, complex pair or sqrt(delta) < rho/4: then every |lambda| > 1 and the upward
  *           recurrence phi_{k+1} = Z^{-1} (phi_k - I/k!), Z^{-1} = (mu I - N) / (mu^2 - delta),
  *           is stable (errors are multiplied by at most (k+1)/|lambda| per step);
@@ -54,8 +57,8 @@
 #include <math.h>
 #include <string.h>
 
-#define NTAYLOR 30  /* terms of the closed-form Taylor series (rho <= 2) */
-#define QMAX 4      /* largest Paterson-Stockmeyer power (degree 16); SD_PHI_WORK = QMAX + 1 */
+#define NTAYLOR 30  /* most terms of the closed-form Taylor series (rho <= 2) */
+#define QMAX 4      /* largest Paterson-Stockmeyer power (degree 16) */
 
 const int sd_phi_degree[SD_PHI_NDEG] = {6, 9, 12, 16};
 
@@ -98,7 +101,7 @@ static void matmul(int n, const double* restrict a, const double* restrict b, do
 }
 
 static void scaled_identity(int n, double alpha, double* out) {
-    memset(out, 0, sizeof(double) * (size_t)n * n);
+    memset(out, 0, sizeof(double) * (size_t)n * (size_t)n);
     for (int i = 0; i < n; ++i) out[(long)i * n + i] = alpha;
 }
 
@@ -144,13 +147,39 @@ static scaling choose_scaling(int p, double norm) {
     return best;
 }
 
-/* Steps 2 and 3: phi[k] = T_k(X), X = alpha Z. work: QMAX + 1 matrices (X^1..X^q, tmp). */
-static void taylor(int n, int p, const double* Z, double alpha, scaling sc, double* phi, double* work) {
+/* Work layout of the dense kernel (SD_PHI_WORK = 7 matrices): Z^2, Z^3, then X^1..X^4, tmp. */
+#define W_Z2 0
+#define W_Z3 1
+#define W_POW 2
+#define W_TMP (W_POW + QMAX)
+
+/* Z^2, Z^3 into the work, and alpha(Z) = min(||Z||, max(||Z^2||^(1/2), ||Z^3||^(1/3))):
+ * Al-Mohy & Higham, "A new scaling and squaring algorithm for the matrix exponential",
+ * SIAM J. Matrix Anal. Appl. 31 (2009), Thm. 4.2: ||sum_{j>=m} c_j X^j|| <= sum |c_j| alpha^j
+ * for m >= 2, so the truncation bound holds with alpha in place of ||X||, and alpha >= rho(X)
+ * keeps it relative. For non-normal Z, alpha << ||Z|| avoids overscaling (fewer squarings,
+ * e.g. 6 instead of 12 for [[0, 1], [-2500, 0]]). */
+static double power_alpha(int n, const double* Z, double* work) {
     const long nn = (long)n * n;
-    double* pw = work;  /* pw + (i-1) nn = X^i, i = 1..q */
-    double* tmp = work + (long)QMAX * nn;
-    for (long e = 0; e < nn; ++e) pw[e] = alpha * Z[e];
-    for (int i = 2; i <= sc.q; ++i) matmul(n, pw + (i - 2) * nn, pw, pw + (i - 1) * nn);
+    matmul(n, Z, Z, work + W_Z2 * nn);
+    matmul(n, work + W_Z2 * nn, Z, work + W_Z3 * nn);
+    const double a = fmax(sqrt(norm1(n, work + W_Z2 * nn)), cbrt(norm1(n, work + W_Z3 * nn)));
+    return fmin(norm1(n, Z), a);
+}
+
+/* Steps 2 and 3: phi[k] = T_k(X), X = beta Z, from the powers of Z left by power_alpha
+ * (X^2 = beta^2 Z^2, X^3 = beta^3 Z^3, X^4 = (X^2)^2; q >= 3 for every degree). */
+static void taylor(int n, int p, const double* Z, double beta, scaling sc, double* phi, double* work) {
+    const long nn = (long)n * n;
+    double* pw = work + W_POW * nn;  /* pw + (i-1) nn = X^i, i = 1..q */
+    double* tmp = work + W_TMP * nn;
+    const double b2 = beta * beta, b3 = b2 * beta;
+    for (long e = 0; e < nn; ++e) {
+        pw[e] = beta * Z[e];
+        pw[nn + e] = b2 * work[W_Z2 * nn + e];
+        pw[2 * nn + e] = b3 * work[W_Z3 * nn + e];
+    }
+    if (sc.q == 4) matmul(n, pw + nn, pw + nn, pw + 3 * nn);
     /* Horner in X^q over the blocks B_i = sum_{j<q} c_{iq+j} X^j, c_m = 1/(m+p)!;
      * the last block is c_d I, so the first product is the scaled power itself. */
     const int r = sc.d / sc.q;
@@ -207,17 +236,18 @@ static int halvings(double root, double c) {
     return ldexp(root, -j) == c ? j : -1;
 }
 
-/* phi(c Z) for c = cs[root]; while squaring, the tables of the other scalings
- * cs[ic] = c 2^-j, j <= s, with root(ic) == root are copied out at the matching level. */
-static void dense_levels(int n, int p, const double* Z, double norm, int nc, const double* cs,
+/* phi(c Z) for c = cs[root], alpha = power_alpha(Z) (whose powers must be in the work);
+ * while squaring, the tables of the other scalings cs[ic] = c 2^-j, j <= s, with
+ * root(ic) == root are copied out at the matching level. */
+static void dense_levels(int n, int p, const double* Z, double alpha, int nc, const double* cs,
                          const int* root_of, int root, double* phi, double* work) {
     const long nn = (long)n * n, tab = (long)(p + 1) * nn;
     const double c = cs[root];
-    const scaling sc = choose_scaling(p, fabs(c) * norm);
+    const scaling sc = choose_scaling(p, fabs(c) * alpha);
     double* out = phi + root * tab;
     taylor(n, p, Z, ldexp(c, -sc.s), sc, out, work);
     for (int level = 0; level <= sc.s; ++level) {
-        if (level > 0) square(n, p, out, work + (long)QMAX * nn);
+        if (level > 0) square(n, p, out, work + W_TMP * nn);
         for (int ic = 0; ic < nc; ++ic)
             if (ic != root && root_of[ic] == root && halvings(c, cs[ic]) == sc.s - level)
                 memcpy(phi + ic * tab, out, sizeof(double) * (size_t)tab);
@@ -229,7 +259,7 @@ int sd_phi_dense(int n, int p, const double* Z, double* phi, double* work) {
     if (!all_finite((long)n * n, Z)) return SD_PHI_ENONFINITE;
     const double one = 1.0;
     const int root = 0;
-    dense_levels(n, p, Z, norm1(n, Z), 1, &one, &root, 0, phi, work);
+    dense_levels(n, p, Z, power_alpha(n, Z, work), 1, &one, &root, 0, phi, work);
     return SD_PHI_OK;
 }
 
@@ -278,11 +308,16 @@ static void pair_coeffs(int p, double mu, double delta, double* a, double* b) {
         double invf[NTAYLOR + SD_PHI_PMAX + 1];
         invf[0] = 1.0;
         for (int m = 1; m <= NTAYLOR + p; ++m) invf[m] = invf[m - 1] / m;
+        /* |alpha_j| <= rho^j, |beta_j| <= j rho^(j-1): stop once bound = rho^j (j+1) / j!
+         * is below 1e-20, i.e. 5e-17 relative to |phi_k| >= e^-2 / 6! (k <= SD_PHI_PMAX). */
+        double bound = 1.0;
         for (int j = 0; j < NTAYLOR; ++j) {
             for (int k = 1; k <= p; ++k) {
                 a[k] += alpha * invf[j + k];
                 b[k] += beta * invf[j + k];
             }
+            if (bound * (j + 1) < 1e-20) break;
+            bound *= rho / (j + 1);
             const double na = mu * alpha + delta * beta;
             beta = alpha + mu * beta;
             alpha = na;
@@ -340,7 +375,7 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
     }
     /* The root of a scaling is the largest cs[r] (first of equals) with cs[ic] = cs[r] 2^-j;
      * the root's squaring phase supplies it, unless j exceeds the root's number of squarings. */
-    const double norm = norm1(n, Z);
+    const double alpha = power_alpha(n, Z, work);
     int root_of[SD_PHI_NCMAX];
     for (int ic = 0; ic < nc; ++ic) {
         int best = ic;
@@ -355,23 +390,24 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
         if (c[ic] == 0.0) {
             phi_at_zero(n, p, phi + ic * tab);
         } else if (r == ic) {
-            dense_levels(n, p, Z, norm, nc, c, root_of, ic, phi, work);
-        } else if (halvings(c[r], c[ic]) > choose_scaling(p, fabs(c[r]) * norm).s) {
+            dense_levels(n, p, Z, alpha, nc, c, root_of, ic, phi, work);
+        } else if (halvings(c[r], c[ic]) > choose_scaling(p, fabs(c[r]) * alpha).s) {
             const int self = 0;
-            dense_levels(n, p, Z, norm, 1, c + ic, &self, 0, phi + ic * tab, work);
+            dense_levels(n, p, Z, alpha, 1, c + ic, &self, 0, phi + ic * tab, work);
         }
     }
     return SD_PHI_OK;
 }
 
-int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* coef, double* work) {
+int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* E, double* A, double* B, double* work) {
     if (n < 1 || tab->pmax < 0 || tab->pmax > SD_PHI_PMAX) return SD_PHI_EINVAL;
     const long nn = (long)n * n, per_c = (long)(tab->pmax + 1) * nn;
     double* table = work;
     const int rc = sd_phi_table(n, tab->pmax, hS, tab->nc, tab->c, table, work + tab->nc * per_c);
     if (rc) return rc;
-    for (int e = 0; e < SD_TAB_NENTRY(tab->ns); ++e) {
-        double* out = coef + e * nn;
+    const int ns = tab->ns, a0 = SD_TAB_A(ns, 0, 0), b0 = SD_TAB_B(ns, 0);
+    for (int e = 0; e < SD_TAB_NENTRY(ns); ++e) {
+        double* out = e < a0 ? E + e * nn : e < b0 ? A + (e - a0) * nn : B + (e - b0) * nn;
         memset(out, 0, sizeof(double) * (size_t)nn);
         for (int t = tab->start[e]; t < tab->start[e + 1]; ++t) {
             const double* f = table + tab->ic[t] * per_c + tab->k[t] * nn;

@@ -12,9 +12,9 @@
  *   - A table for several scalings c[0..nc-1] holds nc such tables:
  *     phi + (ic*(p+1) + k)*n*n = phi_k(c[ic] Z).
  *   - Tableau coefficients are numbered as "entries" (SD_TAB_* below): E_0..E_{s-1},
- *     E_end, then A_ij for all i, j < s (row-major, zero above the diagonal), then B_i.
- *     For one block the three groups are contiguous, i.e. exactly blk_E, blk_A, blk_B of
- *     sd_coeffs in sd_stepper.h.
+ *     E_end, then A_ij for all i, j < s (row-major, zero on and above the diagonal), then
+ *     B_i: per block, the three groups are that block's parts of blk_E, blk_A, blk_B of
+ *     sd_coeffs in sd_stepper.h (sd_phi_coeffs_dense takes the three pointers).
  *
  * Algorithms (details and sources in sd_phi.c)
  *   - sd_phi_dense: Taylor approximants at Z / 2^s and the modified squaring of
@@ -38,7 +38,7 @@
 #define SD_PHI_ENONFINITE 2 /* the argument has a non-finite entry */
 
 /* Workspace (doubles) of sd_phi_dense and sd_phi_table for an n x n argument. */
-#define SD_PHI_WORK(n) (5L * (n) * (n))
+#define SD_PHI_WORK(n) (7L * (n) * (n))
 
 /* Number of tableau entries of an s-stage method, and the index of each entry. */
 #define SD_TAB_NENTRY(s) ((s) + 1 + (s) * (s) + (s))
@@ -65,7 +65,7 @@ typedef struct {
     const int* ic;      /* [nterm] */
 } sd_tableau;
 
-/* theta[p][i]: largest ||X||_1 at which the Taylor approximant of degree
+/* theta[p][i]: largest alpha(X) <= ||X||_1 (see sd_phi.c) at which the Taylor approximant of degree
  * sd_phi_degree[i] (of phi_p; phi_0 then has degree + p) meets the truncation bound. */
 extern const int sd_phi_degree[SD_PHI_NDEG];
 extern const double sd_phi_theta[SD_PHI_PMAX + 1][SD_PHI_NDEG];
@@ -85,9 +85,13 @@ int sd_phi_table(int n, int p, const double* Z, int nc, const double* c, double*
 int sd_phi_scalar(int p, double z, double* phi);
 int sd_phi_2x2(int p, const double* Z, double* phi);
 
-/* All tableau entries for one dense n x n block hS: coef holds SD_TAB_NENTRY(ns)
- * matrices (entry order above). work: SD_PHI_COEFFS_WORK(n, nc, pmax). */
-int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* coef, double* work);
+/* All tableau entries for one dense n x n block hS, written as in sd_coeffs: E holds the
+ * ns + 1 matrices E_0..E_{ns-1}, E_end, A the ns*ns matrices A_ij (row-major in (i, j), zero
+ * for j >= i), B the ns matrices B_i; i.e. for block b at offset off2 = sum of the earlier
+ * blocks' m*m: E = blk_E + (ns+1) off2, A = blk_A + ns*ns off2, B = blk_B + ns off2.
+ * Passing E, A = E + (ns+1) n*n, B = A + ns*ns n*n gives the entry order above.
+ * work: SD_PHI_COEFFS_WORK(n, nc, pmax). */
+int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* E, double* A, double* B, double* work);
 
 /* Low-rank form, hS = V (hL) W^T with W^T V = I_r, r = 1 or 2: since
  *     phi_k(c hS) = I/k! + V (phi_k(c hL) - I/k!) W^T = I/k! + V (c hL) phi_{k+1}(c hL) W^T,

@@ -175,11 +175,11 @@ long sd_layout(int which) {
 void sd_track_reset(sd_track* tr) { if (tr) tr->since = 0; }
 
 int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterations, const sd_tableau* tab,
-                  const double* V0, const double* W0) {
+                  const double* d, const double* V0, const double* W0) {
     memset(tr, 0, sizeof(*tr));
     if (kind == SD_SPLIT_CONSTANT) return SD_OK;
     if (SD_NX > SD_TRACK_NX_MAX || update_every < 1 || !tab || tab->ns > SD_NS_MAX) return SD_FAIL_SPLIT;
-    if (kind == SD_SPLIT_DOMINANT && (rank < 1 || rank > SD_RANK_MAX || iterations < 1 || !V0 || !W0)) return SD_FAIL_SPLIT;
+    if (kind == SD_SPLIT_DOMINANT && (rank < 1 || rank > SD_RANK_MAX || iterations < 1 || !d || !V0 || !W0)) return SD_FAIL_SPLIT;
     tr->kind = kind;
     tr->update_every = update_every;
     tr->rank = rank;
@@ -187,8 +187,9 @@ int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterat
     tr->tab = tab;
     for (int k = 0; k < SD_TRK_NX; ++k) tr->ident[k] = k;
     if (kind == SD_SPLIT_DOMINANT) {
-        memcpy(tr->V, V0, sizeof(double) * SD_NX * rank);
-        memcpy(tr->W, W0, sizeof(double) * SD_NX * rank);
+        memcpy(tr->d, d, sizeof(double) * SD_NX);
+        memcpy(tr->Vb, V0, sizeof(double) * SD_NX * rank);
+        memcpy(tr->Wb, W0, sizeof(double) * SD_NX * rank);
     }
     return SD_OK;
 }
@@ -272,24 +273,27 @@ static int power_step(int n, int r, const double* J, int transpose, double* Q, d
 /* The dominant rank-r part S = V L Wt^T of J (see sd_track), and its coefficient cores. */
 static int update_dominant(sd_track* tr, double h) {
     const int n = SD_NX, r = tr->rank;
+    double* B = tr->J; /* balanced in place: B = D^-1 J D */
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) B[i * n + j] *= tr->d[j] / tr->d[i];
     double* tmp = tr->work;
     for (int it = 0; it < tr->iterations; ++it)
-        if (power_step(n, r, tr->J, 0, tr->V, tmp) || power_step(n, r, tr->J, 1, tr->W, tmp)) return 1;
-    /* L = V^T J V and M = W^T V (r x r). */
+        if (power_step(n, r, B, 0, tr->Vb, tmp) || power_step(n, r, B, 1, tr->Wb, tmp)) return 1;
+    /* L = Vb^T B Vb and M = Wb^T Vb (r x r). */
     double M[SD_RANK_MAX * SD_RANK_MAX];
     for (int a = 0; a < r; ++a)
         for (int b = 0; b < r; ++b) {
             double l = 0.0, mm = 0.0;
             for (int i = 0; i < n; ++i) {
-                double jv = 0.0;
-                for (int k = 0; k < n; ++k) jv += tr->J[i * n + k] * tr->V[k * r + b];
-                l += tr->V[i * r + a] * jv;
-                mm += tr->W[i * r + a] * tr->V[i * r + b];
+                double bv = 0.0;
+                for (int k = 0; k < n; ++k) bv += B[i * n + k] * tr->Vb[k * r + b];
+                l += tr->Vb[i * r + a] * bv;
+                mm += tr->Wb[i * r + a] * tr->Vb[i * r + b];
             }
             tr->L[a * r + b] = l;
             M[a * r + b] = mm;
         }
-    /* Wt = W M^-T, so that Wt^T V = M^-1 W^T V = I. */
+    /* V = D Vb and Wt = D^-1 Wb M^-T, so that Wt^T V = M^-1 Wb^T Vb = I. */
     double Mi[SD_RANK_MAX * SD_RANK_MAX];
     if (r == 1) {
         if (!(fabs(M[0]) > 1e-12)) return 1;
@@ -302,8 +306,9 @@ static int update_dominant(sd_track* tr, double h) {
     for (int i = 0; i < n; ++i)
         for (int a = 0; a < r; ++a) {
             double acc = 0.0;
-            for (int b = 0; b < r; ++b) acc += tr->W[i * r + b] * Mi[a * r + b]; /* (M^-T)_{ba} = Mi_{ab} */
-            tr->Wt[i * r + a] = acc;
+            for (int b = 0; b < r; ++b) acc += tr->Wb[i * r + b] * Mi[a * r + b]; /* (M^-T)_{ba} = Mi_{ab} */
+            tr->Wt[i * r + a] = acc / tr->d[i];
+            tr->V[i * r + a] = tr->d[i] * tr->Vb[i * r + a];
         }
     for (int k = 0; k < r * r; ++k) tr->hL[k] = h * tr->L[k];
     return sd_phi_coeffs_lowrank(tr->tab, r, tr->hL, tr->sigma, tr->D, tr->work) != SD_PHI_OK;
@@ -316,7 +321,12 @@ static int update_split(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_
     if (tr->kind == SD_SPLIT_DOMINANT) return update_dominant(tr, c->h);
     memcpy(tr->S, tr->J, sizeof(double) * SD_NX * SD_NX);
     for (int k = 0; k < SD_NX * SD_NX; ++k) tr->hS[k] = c->h * tr->J[k];
-    return sd_phi_coeffs_dense(tr->tab, SD_NX, tr->hS, tr->coef, tr->work) != SD_PHI_OK;
+    const int ns = c->ns;
+    const long nn = (long)SD_NX * SD_NX;
+    double* E = tr->coef + SD_TAB_E(ns, 0) * nn;
+    double* A = tr->coef + SD_TAB_A(ns, 0, 0) * nn;
+    double* B = tr->coef + SD_TAB_B(ns, 0) * nn;
+    return sd_phi_coeffs_dense(tr->tab, SD_NX, tr->hS, E, A, B, tr->work) != SD_PHI_OK;
 }
 
 /* ------------------------------------------------------------------ stage combinations */

@@ -68,8 +68,6 @@ typedef struct {
     int ns;                  /* stages */
     double h;
     const double* c;         /* [ns] */
-    int nzero;               /* states with zero rows/columns of S */
-    const int* zero_idx;     /* [nzero] */
     const double* az;        /* [ns*ns] row-major scalar a_ij */
     const double* bz;        /* [ns] scalar b_i */
     int nblk;                /* dense blocks of S */
@@ -119,9 +117,12 @@ typedef struct {
  *   relinearised: S_n = J; the coefficients of the one dense block of all states are
  *                 recomputed by sd_phi_coeffs_dense;
  *   dominant:     S_n = V L Wt^T, the rank-r part of J on its dominant invariant subspace
- *                 (V right basis, orthonormal; Wt^T V = I), tracked by `iterations`
- *                 steps of subspace iteration on J and J^T from the previous bases; the
- *                 r x r coefficient cores by sd_phi_coeffs_lowrank, applied in O(n r).
+ *                 (Wt^T V = I), tracked by `iterations` steps of subspace iteration on the
+ *                 balanced B = D^-1 J D and B^T from the previous orthonormal bases Vb, Wb
+ *                 (D: a fixed diagonal of powers of two from the balancing of J(t0, x0);
+ *                 without it the rotor's stiff pair makes J V lose 8 digits); then
+ *                 V = D Vb, Wt = D^-1 Wb (Wb^T Vb)^-T; the r x r coefficient cores by
+ *                 sd_phi_coeffs_lowrank, applied in O(n r).
  * The state persists across sd_step calls (and sd_run segments); sd_track_reset starts
  * the update count again. */
 typedef struct {
@@ -132,7 +133,9 @@ typedef struct {
     const sd_tableau* tab;    /* the method's coefficient terms */
     long since;               /* steps since the last update */
     long updates;             /* number of updates */
-    double V[SD_TRK_NX * SD_RANK_MAX], W[SD_TRK_NX * SD_RANK_MAX], Wt[SD_TRK_NX * SD_RANK_MAX];
+    double d[SD_TRK_NX];      /* balancing scale D */
+    double Vb[SD_TRK_NX * SD_RANK_MAX], Wb[SD_TRK_NX * SD_RANK_MAX];  /* balanced bases (iterated) */
+    double V[SD_TRK_NX * SD_RANK_MAX], Wt[SD_TRK_NX * SD_RANK_MAX];   /* S = V L Wt^T */
     double L[SD_RANK_MAX * SD_RANK_MAX], hL[SD_RANK_MAX * SD_RANK_MAX];
     double sigma[SD_NENTRY_MAX], D[SD_NENTRY_MAX * SD_RANK_MAX * SD_RANK_MAX];
     double J[SD_TRK_NN], S[SD_TRK_NN], hS[SD_TRK_NN];
@@ -144,10 +147,11 @@ typedef struct {
 } sd_track;
 
 /* Set up a tracking split: kind, update interval, rank, subspace iterations, method terms,
- * and the initial bases (row-major nx x rank; dominant only, may be NULL otherwise).
+ * and (dominant only, may be NULL otherwise) the balancing scale d (nx) and the initial
+ * orthonormal bases of the balanced J (row-major nx x rank).
  * Returns SD_OK, or SD_FAIL_SPLIT if the model is too large or the arguments invalid. */
 int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterations, const sd_tableau* tab,
-                  const double* V0, const double* W0);
+                  const double* d, const double* V0, const double* W0);
 /* The next step updates S again (used at the start of a run segment). */
 void sd_track_reset(sd_track* tr);
 long sd_track_size(void);

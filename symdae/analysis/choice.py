@@ -61,6 +61,8 @@ log = logging.getLogger(__name__)
 LEAK_LIMIT = 1e-3
 #: The step the analysis chooses for when none is given (the default step of ``simulate``).
 DEFAULT_STEP = 1e-3
+#: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
+CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached choice's format (bumped when the policy changes).
 CACHE_VERSION = 1
 
@@ -253,7 +255,7 @@ def recommended_split(system: System, method: str | Method, step: float, root: P
         pass
     analysis = analyze(system, m, step, backend=backend)
     c = analysis.chosen_candidate
-    split = Split(c.split.name, c.split.S, f"chosen by the analysis: {analysis.reason}", c.h_max, c.split.tracking)
+    split = Split(c.split.name, c.split.S, f"{CHOSEN_BY_ANALYSIS}: {analysis.reason}", c.h_max, c.split.tracking)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with atomic_output(path) as tmp:

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from symdae.cli.common import ProgressBar, add_model_args, finite_float, load_model, positive_float, positive_int
+from symdae.analysis.choice import CHOSEN_BY_ANALYSIS
 from symdae.errors import SplitError, UnknownVariableError
 from symdae.fileio import check_output_file
 from symdae.model.system import System
@@ -52,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(sol.summary(), indent=2))
         return 0
     st = sol.stats
-    print(f"{system.name}: {sol.method_label} (split {sol.split}, backend {sol.backend}), h = {sol.step:g}, "
+    chosen = ", the analysis's choice" if sol.split_reason.startswith(CHOSEN_BY_ANALYSIS) else ""
+    print(f"{system.name}: {sol.method_label} (split {sol.split}{chosen}, backend {sol.backend}), h = {sol.step:g}, "
           f"t = {sol.t[0]:g} .. {sol.t[-1]:g}")
     print(f"  {st.steps} steps, {st.stages} stages, {st.newton_iterations} Newton iterations "
           f"({st.newton_iterations / max(st.stages, 1):.2f} per stage), {st.f_evaluations} f and {st.g_evaluations} g evaluations")

@@ -93,7 +93,7 @@ def test_negative_until_in_exponent_notation_reaches_the_time_check(capsys: pyte
 def test_banner_json_and_plot_show_the_requested_method(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     assert main(["simulate", TANKS, "--method", "heerk4", "--step", "0.1", "--until", "1"]) == 0
-    assert capsys.readouterr().out.splitlines()[0].startswith("water_tanks: heerk4 (hochost4) (split declared")
+    assert capsys.readouterr().out.splitlines()[0].startswith("water_tanks: heerk4 (hochost4) (split none, the analysis's choice")
     assert main(["simulate", TANKS, "--method", "heerk4", "--step", "0.1", "--until", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["method"] == "heerk4" and out["tableau"] == "hochost4"
@@ -101,7 +101,7 @@ def test_banner_json_and_plot_show_the_requested_method(tmp_path: Path, capsys: 
     real_save = symdae.plotting.save_figure
     monkeypatch.setattr(symdae.plotting, "save_figure", lambda fig, path: (titles.append(fig.get_suptitle()), real_save(fig, path))[1])
     assert main(["simulate", TANKS, "--method", "heerk4", "--step", "0.1", "--until", "1", "--plot", str(tmp_path / "p.png")]) == 0
-    assert titles == ["heerk4 (hochost4), h = 0.1, split = declared"]
+    assert titles == ["heerk4 (hochost4), h = 0.1, split = none"]
 
 
 # ------------------------------------------------------------------ item 7: --vars and the plot panels

@@ -4,7 +4,9 @@
   and of heerk4 with the declared split (T = 10 runs, compiled backend, grid
   ``h_pred * 2^(k/8)``) lies within a factor 2 of the predicted h_max, and the predictions
   reproduce the n.a. pattern of Table 3.4.6 at h = 1e-1, 1e-2, 1e-3;
-* heerk4 with ``--split auto`` is stable at h = 1e-2 for Ks = 3e4 .. 3e8;
+* heerk4 with the recommended split (the default, ``--split auto``) is stable at h = 1e-2
+  for Ks = 3e4 .. 3e8, and at Ks = 3e4 it meets RMS <= 1e-5 (thesis convention) over T = 10
+  against the committed DOP853 reference;
 * heat (models/heat.py): the structural split lets heerk4 run at steps far beyond the
   explicit limit.
 """
@@ -16,8 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symdae.analysis.report import predict_h_max, sample_jacobians
-from symdae.analysis.split import make_split
+from symdae.analysis.choice import recommended_split
+from symdae.analysis.prediction import predict_h_max
+from symdae.analysis.sampling import sample_jacobians
+from symdae.splits import make_split
 from symdae.errors import SolverError
 from symdae.methods import get_method
 from symdae.model.loader import load
@@ -78,8 +82,8 @@ def test_prediction_reproduces_table_346_pattern(Ks, method):
 @pytest.mark.parametrize("Ks", [3e4, 3e5, 3e6, 3e7, 3e8])
 def test_auto_split_heerk4_stable_at_1e_2(Ks):
     system = load(ROTOR, Ks=Ks)
-    split = make_split(system, "auto", method="heerk4", stiff_param="Ks")
-    assert split.h_max >= 1e-2, split.reason
+    split = recommended_split(system, "heerk4", 1e-2)
+    assert split.name == "dominant" and split.h_max >= 1e-2, split.reason
     sol = simulate(system, "heerk4", step=1e-2, until=10.0, split=split)
     phi = np.column_stack([sol[f"blades.phi{i}"] for i in range(1, 5)])
     assert np.all(np.isfinite(phi)) and np.max(np.abs(phi)) < 0.05  # lag angles stay O(0.01 rad)
@@ -88,9 +92,21 @@ def test_auto_split_heerk4_stable_at_1e_2(Ks):
 def test_auto_split_rotor_stiffest_case():
     """The fast version of the test above: the stiffest case only (Ks = 3e8, omega_s = 390.6)."""
     system = load(ROTOR, Ks=3e8)
-    split = make_split(system, "auto", method="heerk4", stiff_param="Ks")
+    split = recommended_split(system, "heerk4", 1e-2)
     assert _runs(system, "heerk4", 1e-2, split=split)
     assert not _runs(system, "heerk4", 1e-2, split="declared", until=1.0)
+
+
+def test_default_split_meets_the_accuracy_target_at_ks_3e4():
+    """Issue 11's target at Ks = 3e4: heerk4, default split, h = 1e-2, T = 10: RMS <= 1e-5."""
+    ref = np.loadtxt(ROOT / "tests" / "regression" / "data" / "rotor_reference_ks3e4.csv", delimiter=",", skiprows=1)
+    system = load(ROTOR)
+    sol = simulate(system, "heerk4", step=1e-2, until=10.0)
+    assert sol.split == "dominant"
+    phi = np.column_stack([sol[f"blades.phi{i}"] for i in range(1, 5)])
+    np.testing.assert_allclose(sol.t, ref[:, 0], atol=1e-12)
+    per_blade = np.sqrt(np.sum((phi - ref[:, 1:]) ** 2, axis=0) / np.sum(ref[:, 1:] ** 2, axis=0))
+    assert np.mean(per_blade) <= 1e-5, per_blade
 
 
 def test_heat_structural_split_far_beyond_explicit_limit():

@@ -41,7 +41,8 @@ from symdae.errors import FailureInfo, SolverError
 from symdae.model.loader import load
 from symdae.model.submodel import SubmodelBuilder
 from symdae.model.system import System
-from symdae.simulate import BLOWUP_FACTOR, simulate
+from symdae.runtime.plan import BLOWUP_FACTOR
+from symdae.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 requires_cc = pytest.mark.skipif(not has_compiler(), reason="no C compiler")

@@ -34,7 +34,7 @@ import scipy.linalg as sla
 from scipy.integrate import quad
 
 from symdae.codegen.build import has_compiler
-from symdae.codegen.emit import coefficient_data
+from symdae.runtime.layout import coefficient_data
 from symdae.errors import MethodError, SolverError
 from symdae.methods.exponential import EXPONENTIAL_METHODS, etd2_c2
 from symdae.methods.phi import phi_functions, phi_scalar

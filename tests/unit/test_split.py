@@ -193,7 +193,7 @@ def test_cli_analyze_json_and_plots(tmp_path, capsys):
     rc = main(["analyze", str(MODELS / "water_tanks.toml"), "--json", "--samples", "1", "--plot", str(tmp_path)])
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["chosen"]["name"] and {c["name"] for c in d["candidates"]} == set(CANDIDATES) - {"dominant"}
+    assert d["chosen"]["name"] and {c["name"] for c in d["candidates"]} == set(CANDIDATES)
     for name in ("spectra.png", "rho_R.png", "stability_regions.png"):
         assert (tmp_path / name).stat().st_size > 1000
 

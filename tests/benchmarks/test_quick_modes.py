@@ -2,7 +2,7 @@
 
 The scripts run as subprocesses with this interpreter, writing into a temporary
 ``--out`` folder.  No timing is asserted, ever: the numbers depend on the machine.
-Each takes 6-45 s on a busy 2-core machine (under the ~60 s limit for unmarked tests).
+Each takes 3-45 s on a busy 2-core machine (under the ~60 s limit for unmarked tests).
 The error function itself is tested in test_error_function.py.
 """
 
@@ -67,3 +67,15 @@ def test_thesis_quick(tmp_path: Path) -> None:
             assert abs(row["phi"] - row["phi_thesis"]) < 1e-4, inv_h
     assert (tmp_path / "thesis.md").is_file()
     assert (tmp_path / "fig_2_3_52.png").is_file()
+
+
+def test_step_cost_quick(tmp_path: Path) -> None:
+    data = _run("step_cost.py", tmp_path)
+    assert data["quick"] is True
+    splits = [(r["split"], r["update_every"]) for r in data["splits"]]
+    assert splits == [("declared", None), ("dominant", 1), ("dominant", 2), ("dominant", 5), ("relinearised", 1), ("relinearised", 10)]
+    assert all(r["us_per_step_median"] > 0 and r["wall_ratio"] > 0 for r in data["splits"])
+    (dom,) = [r for r in data["splits"] if r.get("target")]
+    assert dom["split"] == "dominant" and dom["update_every"] == 1 and isinstance(dom["target"]["met"], bool)
+    assert {r["method"] for r in data["rows"]} == {"heerk4", "herk4"}
+    assert len(data["load_average_start"]) == 3

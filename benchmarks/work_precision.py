@@ -11,6 +11,11 @@ The error targets refer to ``rel_rms``.
 Contenders
   symdae heerk4 declared   compiled backend, DAE form, declared split (mast S2)
   symdae heerk4 auto       the same with split "auto" (only if that strategy exists)
+  symdae heerk4 dominant/1 the same with the state-following split "dominant" (S recomputed
+                           in the C time loop: the rank-2 part of the reduced Jacobian on its
+                           dominant invariant subspace), updated every step; own step ladder
+                           TRACK_STEPS (2e-2 .. 1.25e-3)
+  symdae heerk4 dominant/2 the same, S updated every 2 steps
   symdae herk4             compiled backend, DAE form (classical: S = 0, a split is ignored)
   symdae heerk4 mono+col   compiled backend, monolithic form, the thesis's column split
                            S_mon (3.4.8), built from the Jacobian at (t0, x0) as (3.4.8)
@@ -38,9 +43,22 @@ Timing (two tables)
   Every time is the median over repeats (``--repeats``, fewer for slow settings).  The
   JSON records the load average at start and end.
 
+Tables printed (also in work_precision.md)
+  Table 1  integration time: per Ks and error target, symdae's best setting (any symdae
+           contender, tracking splits included), the fastest peer, the speed-up, and the goal
+           of the cell: 10x at both targets, 100x at Ks >= 3e6 (marked "met"/"missed").
+  Table 2  whole call: symdae's whole simulate() (warm cache) vs the peer's call, and vs the
+           peer's construction + call.
+  Table 3  the tracking-split target: heerk4, dominant split (updated every step), h = 1e-2,
+           T = 10, rel RMS (thesis convention) <= 1e-5 at every Ks: value per Ks, pass/fail.
+  then per Ks: every setting (time, setup, total, both errors, work counters) and the
+  fastest setting of every contender per target.
+
 Usage
-  python benchmarks/work_precision.py            # full run, all Ks (longer than the ~12 min before the atol ladders; not yet timed)
-  python benchmarks/work_precision.py --quick    # smoke run (< 90 s)
+  python benchmarks/work_precision.py            # full run, all five Ks: estimated 25-40 min on a quiet 2-core machine
+                                                 # (see FULL_RUN_ESTIMATE; the JSON records the actual wall_s)
+  python benchmarks/work_precision.py --quick    # smoke run, Ks = 3e4 only (~30-60 s)
+  python benchmarks/work_precision.py --ks 3e8   # one stiffness level (~1/5 of the full run)
 References: python benchmarks/make_rotor_reference.py.
 Output: tables on stdout, benchmarks/out/work_precision.json, .md and
 benchmarks/out/work_precision_ks<Ks>.png.
@@ -73,6 +91,22 @@ from symdae.simulate import simulate
 
 STEPS_FULL = (0.1, 0.05, 0.02, 0.01, 0.005, 0.0025, 0.002, 0.00125, 0.001, 5e-4, 4e-4, 2.5e-4, 2e-4, 1.25e-4, 1e-4)
 STEPS_QUICK = (0.01, 0.002, 0.001)
+#: Step ladder of the state-following (tracking) splits: they are accurate at large steps.
+TRACK_STEPS_FULL = (0.02, 0.01, 0.005, 0.0025, 0.00125)
+TRACK_STEPS_QUICK = (0.02, 0.01)
+#: issue 11's target for the dominant split: at this step, rel RMS (thesis) <= TRACK_TARGET at every Ks.
+TRACK_TARGET_H, TRACK_TARGET = 0.01, 1e-5
+TRACK_TARGET_CONTENDER = "symdae heerk4 dominant/1"
+#: Speed-up goal of a Table 1 cell (on integration time): 10x at both targets, 100x at Ks >= 3e6.
+def speedup_goal(Ks: float) -> float:
+    return 100.0 if Ks >= 3e6 else 10.0
+
+
+#: Estimated duration of the full run (quiet 2-core machine): about 1/5 per Ks level.  The
+#: before-atol-ladder run took ~12-13 min; the peers' three atol ladders roughly double their
+#: part (CasADi constructs and JIT-compiles one integrator per setting, ~1 s each; SciPy is capped
+#: at SCIPY_TIME_CAP per ladder); the two tracking-split ladders add < 1 min.
+FULL_RUN_ESTIMATE = "25-40 min"
 TOLS_FULL = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11)
 TOLS_QUICK = (1e-4, 1e-6)
 #: SciPy's solvers run their Newton iterations in Python: a shorter ladder and time cap.
@@ -96,8 +130,11 @@ class Symdae:
 
     kind = "symdae"
 
-    def __init__(self, name: str, model: Path, method: str, split: Any, Ks: float, note: str = "") -> None:
+    def __init__(self, name: str, model: Path, method: str, split: Any, Ks: float, note: str = "",
+                 split_options: dict[str, Any] | None = None, steps: dict[bool, tuple[float, ...]] | None = None) -> None:
         self.name, self.method, self.split_arg, self.note = name, method, split, note
+        #: own step ladders {quick: steps} (None: the common ladder)
+        self.own_steps = steps
         self.system = load(model, Ks=Ks)
         # A split that needs analysis is computed once per model (timed); simulate() gets the
         # Split object, and the analysis time is added to every run's "total".
@@ -108,7 +145,7 @@ class Symdae:
             self.split_s = time.perf_counter() - t0
         elif split not in (None, "declared", "none"):
             t0 = time.perf_counter()
-            self.split_arg = split_mod.make_split(self.system, split)
+            self.split_arg = split_mod.make_split(self.system, split, **(split_options or {}))
             self.split_s = time.perf_counter() - t0
             self.note = "; ".join(x for x in (note, f"split analysis {self.split_s:.2f} s (once; in 'total'): {self.split_arg.name}: {self.split_arg.reason[:120]}") if x)
         self.cols = common.phi_columns(self.system)
@@ -119,7 +156,9 @@ class Symdae:
         self.note = "; ".join(x for x in (self.note, f"first (cold) call {common.fmt(self.first_call_s)} s, includes the C build if not cached") if x)
 
     def ladders(self, steps: tuple[float, ...], tols: tuple[float, ...], ratios: tuple[float, ...]) -> list[list[dict[str, float]]]:
-        """One ladder: the fixed steps ``h``."""
+        """One ladder: the fixed steps ``h`` (the contender's own ladder if it has one)."""
+        if self.own_steps is not None:
+            steps = self.own_steps[steps == STEPS_QUICK]
         return [[{"h": h} for h in steps]]
 
     def run(self, setting: dict[str, float], t_ref: np.ndarray, phi_ref: np.ndarray, repeats: int, budget: float) -> dict[str, Any]:
@@ -269,6 +308,14 @@ def contenders(Ks: float) -> list[Any]:
         makers.append(("symdae heerk4 auto", lambda n: Symdae(n, common.ROTOR_DAE, "heerk4", "auto", Ks)))
     else:
         log("  [note] split strategy 'auto' not available in symdae.analysis.split.STRATEGIES: 'symdae heerk4 auto' skipped")
+    track_steps = {False: TRACK_STEPS_FULL, True: TRACK_STEPS_QUICK}
+    for every in (1, 2):
+        if "dominant" in split_mod.STRATEGIES:
+            makers.append((f"symdae heerk4 dominant/{every}", lambda n, k=every: Symdae(
+                n, common.ROTOR_DAE, "heerk4", "dominant", Ks, f"state-following split, S updated every {k} step(s)",
+                split_options={"update_every": k}, steps=track_steps)))
+        else:
+            log(f"  [note] split strategy 'dominant' not available: 'symdae heerk4 dominant/{every}' skipped")
     makers += [
         ("symdae herk4", lambda n: Symdae(n, common.ROTOR_DAE, "herk4", None, Ks, "classical: S = 0 whatever the split")),
         ("symdae heerk4 mono+col", lambda n: Symdae(n, common.ROTOR_MONO, "heerk4", "column", Ks, "monolithic form, thesis column split (3.4.8)")),
@@ -383,9 +430,11 @@ def _cell(r: dict[str, Any] | None, key: str, short: bool = True) -> str:
     return f"{r[key]:.3g} ({name}, {r['setting']})"
 
 
-def _ratio(x: float | None, goal: bool = False) -> str:
-    """``5.3x``; with ``goal``, marks the project's 10x goal (defined on integration time) where met."""
-    return f"{x:.2g}x" + (" (goal met)" if goal and x >= 10 else "") if x else "-"
+def _ratio(x: float | None, goal: float | None = None) -> str:
+    """``5.3x``; with ``goal``, the cell's speed-up goal (defined on integration time) and whether it is met."""
+    if not x:
+        return "-" if goal is None else f"- ({goal:g}x goal: missed)"
+    return f"{x:.2g}x" + ("" if goal is None else f" ({goal:g}x goal: {'met' if x >= goal else 'missed'})")
 
 
 def headline(levels: list[dict[str, Any]]) -> str:
@@ -395,11 +444,11 @@ def headline(levels: list[dict[str, Any]]) -> str:
         row: list[Any] = [f"{lv['Ks']:g}", f"{lv['omega_s']:.2f}"]
         for tgt in TARGETS:
             d = lv["targets"][f"{tgt:g}"]
-            row += [_cell(d["symdae_best"], "time_s"), _cell(d["fastest_peer"], "time_s", False), _ratio(d["speedup"], goal=True)]
+            row += [_cell(d["symdae_best"], "time_s"), _cell(d["fastest_peer"], "time_s", False), _ratio(d["speedup"], goal=speedup_goal(lv["Ks"]))]
         rows.append(row)
     hdr = ["Ks", "omega_s"]
     for tgt in TARGETS:
-        hdr += [f"symdae best @{tgt:g}: integration [s]", f"fastest peer @{tgt:g}: call [s]", "speed-up"]
+        hdr += [f"symdae best @{tgt:g}: integration [s]", f"fastest peer @{tgt:g}: call [s]", "speed-up (goal)"]
     return common.markdown_table(hdr, rows)
 
 
@@ -413,6 +462,25 @@ def headline_total(levels: list[dict[str, Any]]) -> str:
                          _ratio(d["speedup_total_vs_call"]), _cell(d["fastest_peer_total"], "total_s", False), _ratio(d["speedup_total_vs_total"])])
     return common.markdown_table(["Ks", "target", "symdae best: whole simulate() [s]", "fastest peer: call only [s]", "speed-up (call / simulate)",
                                   "fastest peer: construction + call [s]", "speed-up (construction + call / simulate)"], rows)
+
+
+def track_target(levels: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Issue 11's tracking-split target per Ks: the dominant/1 run at h = TRACK_TARGET_H, rel RMS (thesis) <= TRACK_TARGET."""
+    out = []
+    for lv in levels:
+        r = next((r for r in lv["rows"] if r["contender"] == TRACK_TARGET_CONTENDER and math.isclose(r.get("h", 0.0), TRACK_TARGET_H)), None)
+        status = "not run" if r is None else r["status"]
+        val = r.get("rel_rms") if r is not None and r["status"] == "ok" else None
+        out.append({"Ks": lv["Ks"], "omega_s": lv["omega_s"], "status": status, "rel_rms": val,
+                    "rel_rms_stacked": r.get("rel_rms_stacked") if val is not None else None,
+                    "time_s": r.get("time_s") if val is not None else None, "passed": val is not None and val <= TRACK_TARGET})
+    return out
+
+
+def track_target_table(rows: list[dict[str, Any]]) -> str:
+    cells = [[f"{r['Ks']:g}", f"{r['omega_s']:.2f}", r["rel_rms"] if r["rel_rms"] is not None else r["status"], r["rel_rms_stacked"], r["time_s"],
+              "pass" if r["passed"] else "FAIL"] for r in rows]
+    return common.markdown_table(["Ks", "omega_s", ERR_HEADERS[0], ERR_HEADERS[1], "integration [s]", f"<= {TRACK_TARGET:g}"], cells)
 
 
 def plot_level(level: dict[str, Any], path: Path) -> None:
@@ -441,8 +509,10 @@ def plot_level(level: dict[str, Any], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="smoke run: Ks = 3e4 only, 3 steps, 2 tolerances x 2 atol ratios, 1 repeat")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog=f"Estimated duration: full run {FULL_RUN_ESTIMATE} on a quiet 2-core machine (about 1/5 of it per --ks level); "
+                                        "--quick about 30-60 s.")
+    ap.add_argument("--quick", action="store_true", help="smoke run: Ks = 3e4 only, 3 steps (tracking splits: 2), 2 tolerances x 2 atol ratios, 1 repeat")
     ap.add_argument("--ks", type=float, nargs="*", help="stiffness levels (default: all five)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--budget", type=float, default=4.0, help="stop repeating a setting after this many seconds")
@@ -461,6 +531,7 @@ def main(argv: list[str] | None = None) -> int:
         log(f"Ks = {Ks:g}")
         results.append(run_level(Ks, steps, tols, ratios, repeats, args.budget, 2.0 if args.quick else args.time_cap))
     load_end = common.load_average()
+    track = track_target(results)
     md = [
         "# Work-precision: rotor, T = 10, relative RMS error (Def. A.3.5) of phi1..phi4\n",
         f"Machine: {common.machine_line(mach)}; load average at the end {common.fmt(load_end and load_end[0])}\n",
@@ -477,6 +548,11 @@ def main(argv: list[str] | None = None) -> int:
         "(CasADi's construction includes its JIT compilation; SciPy's is JIT-compiling rhs and Jacobian).\n",
         headline_total(results),
         "",
+        f"## Tracking-split target: heerk4, dominant split, h = {TRACK_TARGET_H:g}, T = {T_END:g}: RMS (thesis convention) <= {TRACK_TARGET:g} at every Ks\n",
+        f"Contender '{TRACK_TARGET_CONTENDER}' (S updated every step). "
+        + ("All levels pass." if all(r["passed"] for r in track) else f"{sum(r['passed'] for r in track)} of {len(track)} levels pass.") + "\n",
+        track_target_table(track),
+        "",
     ]
     md += [level_markdown(lv) for lv in results]
     text = "\n".join(md)
@@ -492,6 +568,9 @@ def main(argv: list[str] | None = None) -> int:
         "machine": mach, "load_average_start": mach["load_average"], "load_average_end": load_end,
         "quick": args.quick, "repeats": repeats, "targets": TARGETS, "dt_out": DT_OUT, "T": T_END,
         "atol_ratios": ratios, "casadi_options": CASADI_OPTIONS, "wall_s": time.perf_counter() - t_start, "levels": results,
+        "track_target": {"contender": TRACK_TARGET_CONTENDER, "h": TRACK_TARGET_H, "max_rel_rms": TRACK_TARGET, "levels": track,
+                         "passed": all(r["passed"] for r in track)},
+        "speedup_goals": {f"{lv['Ks']:g}": speedup_goal(lv["Ks"]) for lv in results},
     })
     log(f"wrote {args.out / 'work_precision.json'} ({time.perf_counter() - t_start:.1f} s)")
     return 0

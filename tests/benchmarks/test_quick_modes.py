@@ -44,6 +44,11 @@ def test_work_precision_quick(tmp_path: Path) -> None:
     assert set(level["targets"]) == {"0.001", "1e-05"}
     assert len(data["load_average_start"]) == len(data["load_average_end"]) == 3
     assert (tmp_path / "work_precision_ks3e4.png").is_file()
+    # the state-following splits are on symdae's ladder, and the dominant split's target line is evaluated
+    assert {"symdae heerk4 dominant/1", "symdae heerk4 dominant/2"} <= names
+    (tt,) = data["track_target"]["levels"]
+    assert tt["Ks"] == 3e4 and tt["status"] == "ok" and 0 < tt["rel_rms"] < 1 and isinstance(tt["passed"], bool)
+    assert data["speedup_goals"] == {"30000": 10.0}
 
 
 def test_split_analysis_quick(tmp_path: Path) -> None:

@@ -1,8 +1,11 @@
-"""Stiffness-split analysis against reality (issue 5): prints three tables, writes JSON.
+"""Stiffness-split analysis against reality (issue 5): prints four tables, writes JSON.
 
 Run from the repository root::
 
     .venv/bin/python benchmarks/split_analysis.py [--quick] [--out benchmarks/out]   # writes <out>/split_analysis.json
+
+Prints four tables (full run: estimated 2-5 min on a quiet 2-core machine, of which table 4 is
+~30 s; ``--quick`` ~20-40 s).
 
 Table 1 - prediction vs observed divergence boundary, models/rotor.toml (coupled DAE form),
     Ks = 3e4, 3e5, 3e6 (omega_s = 3.91, 12.35, 39.06), herk4 and heerk4 with the declared
@@ -22,8 +25,16 @@ Table 3 - ``--split auto`` on models/rotor.toml at h = 1e-2, Ks = 3e4 .. 3e8: ch
     errors) and stacked, and the largest HERK4 step ``h = 1e-2 / m`` (integer
     ``m ~ 2^(k/4)``) reaching the same thesis-convention error, with the ratio of step counts.
 
+Table 4 - constant vs state-following splits: heerk4 on models/rotor.toml, T = 10, relative RMS
+    error (same function and reference as table 3) against the step h = 2e-2 .. 1.25e-3 at each
+    Ks = 3e4 .. 3e8, for the constant splits ``declared`` and ``full`` (J frozen at (t0, x0))
+    and the splits that follow the solution, ``dominant`` (the rank-2 part of J(t_n, x_n) on its
+    dominant invariant subspace) updated every 1 and 5 steps and ``relinearised`` (S = J(t_n, x_n))
+    every 1 and 10 steps.  Cells: thesis convention (mean of blades), stacked in parentheses;
+    ``n.a.`` where the run diverged.
+
 ``--quick`` (smoke run, < 60 s): Ks in {3e4, 3e6} for table 1 (upward scan only), two Ks
-and h in {1e-1, 1e-2} for table 2, Ks = 3e4 for table 3.
+and h in {1e-1, 1e-2} for table 2, Ks = 3e4 for table 3, Ks = 3e4 and h in {2e-2, 1e-2} for table 4.
 """
 
 from __future__ import annotations
@@ -155,8 +166,50 @@ def table3(ks_values) -> list[dict]:
     return rows
 
 
+#: Table 4's splits: (label, strategy, options).
+TRACKING_SPLITS = (
+    ("declared", "declared", {}),
+    ("full (frozen)", "full", {}),
+    ("dominant/1", "dominant", {"update_every": 1}),
+    ("dominant/5", "dominant", {"update_every": 5}),
+    ("relinearised/1", "relinearised", {"update_every": 1}),
+    ("relinearised/10", "relinearised", {"update_every": 10}),
+)
+TRACKING_STEPS = (2e-2, 1e-2, 5e-3, 2.5e-3, 1.25e-3)
+
+
+def table4(ks_values, steps) -> list[dict]:
+    """RMS error vs h for the constant and the state-following splits (heerk4, rotor.toml, T = 10)."""
+    rows = []
+    for Ks in ks_values:
+        t_ref, phi_ref = common.reference(Ks)
+        system = load(DAE, Ks=Ks)
+        for label, strategy, options in TRACKING_SPLITS:
+            split = make_split(system, strategy, **options)
+            for h in steps:
+                err = run_errors(system, "heerk4", h, t_ref, phi_ref, split=split)
+                rows.append({"Ks": Ks, "omega_s": common.omega_s(Ks), "split": label, "strategy": strategy, **options, "h": h,
+                             "stable": err is not None, **(err.as_dict() if err else {"rel_rms": math.inf})})
+    return rows
+
+
 def _mark(v) -> str:
     return "-" if v is None else ("ok" if v else "n.a.")
+
+
+def print_table4(t4) -> None:
+    steps = sorted({r["h"] for r in t4}, reverse=True)
+    print("\nTable 4: heerk4 with constant and state-following splits (rotor.toml, T = 10): relative RMS error (Def. A.3.5) of "
+          "phi1..phi4 vs h; cell = thesis convention (mean of blades) (stacked); n.a. = diverged")
+    rows = []
+    for Ks in sorted({r["Ks"] for r in t4}):
+        for label, _, _ in TRACKING_SPLITS:
+            cells = []
+            for h in steps:
+                r = next((r for r in t4 if r["Ks"] == Ks and r["split"] == label and r["h"] == h), None)
+                cells.append("-" if r is None else "n.a." if not r["stable"] else f"{common.fmt(r['rel_rms'])} ({common.fmt(r['rel_rms_stacked'])})")
+            rows.append([f"{Ks:.0e}", label, *cells])
+    print(common.markdown_table(["Ks", "split/update every", *(f"h = {common.fmt(h)}" for h in steps)], rows))
 
 
 def print_tables(t1, t2, t3) -> None:
@@ -192,7 +245,7 @@ def print_tables(t1, t2, t3) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0], epilog="Full run estimated 2-5 min on a quiet 2-core machine; --quick ~20-40 s.")
     ap.add_argument("--quick", action="store_true", help="smoke run (< 60 s)")
     ap.add_argument("--out", type=Path, default=common.OUT, help="output folder (split_analysis.json)")
     args = ap.parse_args()
@@ -202,15 +255,19 @@ def main() -> None:
         t1 = table1((3e4, 3e6), full_scan=False)
         t2 = table2((3e4, 3e8), (1e-1, 1e-2))
         t3 = table3((3e4,))
+        t4 = table4((3e4,), (2e-2, 1e-2))
     else:
         t1 = table1((3e4, 3e5, 3e6), full_scan=True)
         t2 = table2((3e4, 3e5, 3e6, 3e7, 3e8), (1e-1, 1e-2, 1e-3, 1e-4))
         t3 = table3(common.KS_LEVELS)
+        t4 = table4(common.KS_LEVELS, TRACKING_STEPS)
     print_tables(t1, t2, t3)
+    print_table4(t4)
     wall = time.perf_counter() - t0
     out = common.write_json(args.out / "split_analysis.json", {
         "machine": common.machine(), "load_average_start": load_start, "load_average_end": common.load_average(), "quick": args.quick,
-        "wall_s": wall, "table1_prediction_vs_observed": t1, "table2_table_3_4_10": t2, "table3_auto_split": t3})
+        "wall_s": wall, "table1_prediction_vs_observed": t1, "table2_table_3_4_10": t2, "table3_auto_split": t3,
+        "table4_tracking_splits": t4})
     print(f"\nwrote {out} ({wall:.1f} s)")
 
 

@@ -55,6 +55,9 @@ def test_split_analysis_quick(tmp_path: Path) -> None:
     data = _run("split_analysis.py", tmp_path)
     (row,) = data["table3_auto_split"]
     assert row["Ks"] == 3e4 and 0 < row["rel_rms"] < 1 and 0 < row["rel_rms_stacked"] < 1
+    t4 = data["table4_tracking_splits"]
+    assert {r["split"] for r in t4} == {"declared", "full (frozen)", "dominant/1", "dominant/5", "relinearised/1", "relinearised/10"}
+    assert all(r["Ks"] == 3e4 and (not r["stable"] or 0 < r["rel_rms"] < 1) for r in t4)
 
 
 def test_scaling_quick(tmp_path: Path) -> None:

@@ -50,6 +50,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common
 
+# All symdae imports of this script (update here when modules move).
 from symdae.analysis.report import predict_h_max, sample_jacobians
 from symdae.analysis.split import make_split
 from symdae.errors import SolverError

@@ -83,6 +83,7 @@ import common
 from common import DT_OUT, T_END, log
 from scipy.integrate import solve_ivp
 
+# All symdae imports of this script (update here when modules move).
 import symdae.analysis.split as split_mod
 from symdae.analysis.structure import newton_outputs
 from symdae.errors import SymdaeError

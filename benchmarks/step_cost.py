@@ -22,8 +22,8 @@ Prints, for the rotor (models/rotor.toml, default Ks = 3e4, omega_s = 3.91):
 BLAS runs single-threaded (``OPENBLAS_NUM_THREADS=1`` etc. unless set): idle BLAS threads
 spinning after the set-up would otherwise be counted in the process CPU time.  The load
 average is printed at the start and the end.  Everything goes to
-``<out>/step_cost.json``.  Duration: ``--quick`` ~10-20 s; full run (T = 10, 9 repeats)
-~1-2 min on a quiet 2-core machine, plus ~1 min with ``--profile``.
+``<out>/step_cost.json``.  Duration: ``--quick`` ~5-20 s; full run (T = 10, 9 repeats)
+estimated 30-60 s on a quiet 2-core machine, plus ~1 min with ``--profile``.
 
     .venv/bin/python benchmarks/step_cost.py [--quick] [--profile] [--ks 3e4] [--h 1e-3] [--out benchmarks/out]
 """
@@ -229,7 +229,7 @@ def print_splits(rows: list[dict]) -> None:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog="Full run ~1-2 min (quiet 2-core machine), --quick ~10-20 s, --profile adds ~1 min.")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog="Full run estimated 30-60 s (quiet 2-core machine), --quick ~5-20 s, --profile adds ~1 min.")
     ap.add_argument("--quick", action="store_true", help="short runs (smoke test, T = 1, 3 repeats)")
     ap.add_argument("--profile", action="store_true", help="add a callgrind instruction count (declared split)")
     ap.add_argument("--ks", type=float, default=3e4)

@@ -2,7 +2,7 @@
 
 The scripts run as subprocesses with this interpreter, writing into a temporary
 ``--out`` folder.  No timing is asserted, ever: the numbers depend on the machine.
-Each takes 6-45 s on a busy 2-core machine (under the ~60 s limit for unmarked tests).
+Each takes 3-45 s on a busy 2-core machine (under the ~60 s limit for unmarked tests).
 The error function itself is tested in test_error_function.py.
 """
 
@@ -44,12 +44,20 @@ def test_work_precision_quick(tmp_path: Path) -> None:
     assert set(level["targets"]) == {"0.001", "1e-05"}
     assert len(data["load_average_start"]) == len(data["load_average_end"]) == 3
     assert (tmp_path / "work_precision_ks3e4.png").is_file()
+    # the state-following splits are on symdae's ladder, and the dominant split's target line is evaluated
+    assert {"symdae heerk4 dominant/1", "symdae heerk4 dominant/2"} <= names
+    (tt,) = data["track_target"]["levels"]
+    assert tt["Ks"] == 3e4 and tt["status"] == "ok" and 0 < tt["rel_rms"] < 1 and isinstance(tt["passed"], bool)
+    assert data["speedup_goals"] == {"30000": 10.0}
 
 
 def test_split_analysis_quick(tmp_path: Path) -> None:
     data = _run("split_analysis.py", tmp_path)
     (row,) = data["table3_auto_split"]
     assert row["Ks"] == 3e4 and 0 < row["rel_rms"] < 1 and 0 < row["rel_rms_stacked"] < 1
+    t4 = data["table4_tracking_splits"]
+    assert {r["split"] for r in t4} == {"declared", "full (frozen)", "dominant/1", "dominant/5", "relinearised/1", "relinearised/10"}
+    assert all(r["Ks"] == 3e4 and (not r["stable"] or 0 < r["rel_rms"] < 1) for r in t4)
 
 
 def test_scaling_quick(tmp_path: Path) -> None:
@@ -67,3 +75,15 @@ def test_thesis_quick(tmp_path: Path) -> None:
             assert abs(row["phi"] - row["phi_thesis"]) < 1e-4, inv_h
     assert (tmp_path / "thesis.md").is_file()
     assert (tmp_path / "fig_2_3_52.png").is_file()
+
+
+def test_step_cost_quick(tmp_path: Path) -> None:
+    data = _run("step_cost.py", tmp_path)
+    assert data["quick"] is True
+    splits = [(r["split"], r["update_every"]) for r in data["splits"]]
+    assert splits == [("declared", None), ("dominant", 1), ("dominant", 2), ("dominant", 5), ("relinearised", 1), ("relinearised", 10)]
+    assert all(r["us_per_step_median"] > 0 and r["wall_ratio"] > 0 for r in data["splits"])
+    (dom,) = [r for r in data["splits"] if r.get("target")]
+    assert dom["split"] == "dominant" and dom["update_every"] == 1 and isinstance(dom["target"]["met"], bool)
+    assert {r["method"] for r in data["rows"]} == {"heerk4", "herk4"}
+    assert len(data["load_average_start"]) == 3

@@ -225,7 +225,7 @@ def rotor_column_split(system: Any) -> Any:
     ``omega_s^2 (0, 0, 705, 705, 705, 705, -680)``, here with the exact entries), zero
     elsewhere; fbar = f - S_mon x.
     """
-    from symdae.analysis.split import Split
+    from symdae.splits import Split
 
     J = system.jacobians(system.t0, system.x0, np.zeros(0))[0]
     S = np.zeros_like(J)

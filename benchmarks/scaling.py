@@ -45,12 +45,13 @@ import casadi as ca
 import common
 from common import fmt, log, markdown_table
 
-import symdae.analysis.split as split_mod
+from symdae.splits import STRATEGIES, make_split
 from symdae.structure import newton_outputs, output_structure
 from symdae.codegen.build import build_library, generate
 from symdae.methods import get_method
 from symdae.model.loader import load
-from symdae.simulate import make_plan, simulate
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
 
 HEAT = common.MODELS / "heat.py"
 SIZES_FULL = (20, 50, 100, 200, 400)
@@ -68,7 +69,7 @@ def heat_system(n: int) -> Any:
 
 
 def split_name() -> str:
-    return "structural" if "structural" in split_mod.STRATEGIES else "declared"
+    return "structural" if "structural" in STRATEGIES else "declared"
 
 
 def idas(system: Any, tgrid: np.ndarray, tol: float, jit: bool = True) -> tuple[Any, dict[str, Any]]:
@@ -86,7 +87,7 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     r["n_x"], r["n_y"] = s.n_x, s.n_y
     m = get_method("heerk4")
     t0 = time.perf_counter()
-    sp = split_mod.make_split(s, split_name())
+    sp = make_split(s, split_name())
     r["split_s"] = time.perf_counter() - t0
     r["split"] = sp.name
     t0 = time.perf_counter()
@@ -102,7 +103,7 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     r["compile_s"] = max(0.0, r["build_s"] - r["codegen_s"])
     r["build_reused"] = b.reused
     t0 = time.perf_counter()
-    make_plan(s, m, H, T_SIM, sp)
+    make_plan(s, make_split(s, sp) if isinstance(sp, str) else sp, RunOptions(m, H, T_SIM))
     r["plan_s"] = time.perf_counter() - t0
     # reference
     tg = np.arange(int(round(T_SIM / DT)) + 1) * DT

@@ -9,7 +9,7 @@ Prints four tables (full run: estimated 2-5 min on a quiet 2-core machine, of wh
 
 Table 1 - prediction vs observed divergence boundary, models/rotor.toml (coupled DAE form),
     Ks = 3e4, 3e5, 3e6 (omega_s = 3.91, 12.35, 39.06), herk4 and heerk4 with the declared
-    split.  Predicted: ``h_max`` of :func:`symdae.analysis.report.predict_h_max` (worst case
+    split.  Predicted: ``h_max`` of :func:`symdae.analysis.prediction.predict_h_max` (worst case
     over J sampled along a 1 s preliminary run).  Observed: runs to T = 10 with the compiled
     backend on the grid ``h = h_pred * 2^(k/8)``, ``k = -16..16``; the boundary is the
     largest grid step below which no run raised SolverError.  Also the Table 3.4.6 pattern
@@ -18,7 +18,7 @@ Table 2 - Table 3.4.10 reproduced: models/rotor_monolithic.toml, ``column`` spli
     ``stiff_param = Ks`` (the thesis's S_mon of (3.4.8)), heerk4 (EERK4), h = 1e-1 .. 1e-4,
     Ks = 3e4 .. 3e8; predicted (h <= h_max of the column split) and observed (T = 10 run
     without SolverError), next to the thesis's table.  Nothing is tuned.
-Table 3 - ``--split auto`` on models/rotor.toml at h = 1e-2, Ks = 3e4 .. 3e8: chosen split,
+Table 3 - the default split (the analysis's recommendation, ``--split auto``) on models/rotor.toml at h = 1e-2, Ks = 3e4 .. 3e8: chosen split,
     relative RMS error (Definition A.3.5, common.rms_errors) of phi_1..phi_4 on the grid
     t = 0, 0.01, .., 10 against the cached reference (common.reference: SciPy DOP853,
     rtol 1e-13, on the monolithic form), in the thesis's convention (mean of the per-blade
@@ -51,8 +51,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common
 
 # All symdae imports of this script (update here when modules move).
-from symdae.analysis.report import predict_h_max, sample_jacobians
-from symdae.analysis.split import make_split
+from symdae.analysis.prediction import predict_h_max
+from symdae.analysis.sampling import sample_jacobians
+from symdae.analysis.choice import recommended_split
+from symdae.splits import make_split
 from symdae.errors import SolverError
 from symdae.methods import get_method
 from symdae.model.loader import load
@@ -149,7 +151,7 @@ def table3(ks_values) -> list[dict]:
     for Ks in ks_values:
         t_ref, phi_ref = common.reference(Ks)
         system = load(DAE, Ks=Ks)
-        split = make_split(system, "auto", method="heerk4", stiff_param="Ks")
+        split = recommended_split(system, "heerk4", 1e-2)
         err = run_errors(system, "heerk4", 1e-2, t_ref, phi_ref, split=split)
         target = err.thesis if err else math.inf
         # HERK4: largest h = 1e-2 / m (m integer, ~2^(k/4), so the 0.01 output grid is hit) with error <= heerk4's

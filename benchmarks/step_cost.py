@@ -51,16 +51,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common
 
 # All symdae imports of this script (update here when modules move).
-from symdae.analysis.split import make_split
-from symdae.codegen.export import export_bundle, write_bundle
+from symdae.codegen.build import build_library
+from symdae.export import export_bundle, write_bundle
 from symdae.model.loader import load
-from symdae.simulate import make_plan, simulate
-
-try:  # integration-only timing with CPU time: the compiled backend's run() on a plan
-    from symdae.codegen.build import build_library
-    from symdae.runtime import compiled as compiled_backend
-except ImportError:  # pragma: no cover - module moved: fall back to simulate() (wall time only)
-    build_library = compiled_backend = None
+from symdae.runtime import compiled as compiled_backend
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
+from symdae.splits import make_split
 
 MODEL = "models/rotor.toml"
 #: (label, strategy, update_every) of part 1; the first is the baseline of the ratios.
@@ -83,17 +80,10 @@ def integrate(system, method: str, h: float, until: float, split) -> dict:  # no
     holds: the compiled backend's timer around its ``sd_run`` calls), ``cpu_call_s``,
     ``time.process_time`` around the backend call (which also computes the constant
     coefficients, with threaded BLAS: :func:`measure_splits` subtracts a short run),
-    ``steps``, ``stages``, ``newton``, ``jacobians``.  If the backend's internals moved,
-    falls back to ``simulate()`` (then ``cpu_call_s`` includes the whole call's set-up).
+    ``steps``, ``stages``, ``newton``, ``jacobians``.
     """
     every = max(1, round(until / h))
-    if compiled_backend is None or build_library is None:
-        c0 = time.process_time()
-        st = simulate(system, method, h, until, split=split, every=every).stats
-        cpu = time.process_time() - c0
-        return {"wall_s": st.wall_s, "cpu_call_s": cpu, "steps": st.steps, "stages": st.stages, "newton": st.newton_iterations,
-                "jacobians": st.jacobian_evaluations}
-    plan = make_plan(system, method, h, until, split, every)
+    plan = make_plan(system, make_split(system, split) if isinstance(split, str) else split, RunOptions(method, h, until, every))
     build = build_library(system, plan.structure)
     c0 = time.process_time()
     raw = compiled_backend.run(plan, None, build)
@@ -147,10 +137,10 @@ def measure_splits(ks: float, h: float, until: float, repeats: int) -> list[dict
 def measure(method: str, h: float, until: float, ref_until: float, repeats: int, ks: float) -> dict:
     """Part 2: compiled vs reference backend, declared split."""
     system = load(MODEL, Ks=ks)
-    simulate(system, method, h, 10 * h)  # build (or reuse) the library outside the timing
-    runs = [simulate(system, method, h, until, every=max(1, round(until / h))) for _ in range(repeats)]
+    simulate(system, method, h, 10 * h, split="declared")  # build (or reuse) the library outside the timing
+    runs = [simulate(system, method, h, until, every=max(1, round(until / h)), split="declared") for _ in range(repeats)]
     us = [1e6 * r.stats.wall_s / r.stats.steps for r in runs]
-    ref = [simulate(system, method, h, ref_until, backend="python", every=max(1, round(ref_until / h))) for _ in range(max(1, repeats // 3))]
+    ref = [simulate(system, method, h, ref_until, backend="python", every=max(1, round(ref_until / h)), split="declared") for _ in range(max(1, repeats // 3))]
     ref_us = [1e6 * r.stats.wall_s / r.stats.steps for r in ref]
     st = runs[0].stats
     return {
@@ -174,7 +164,8 @@ def profile(method: str, h: float, ks: float) -> dict | None:
     """Instructions per step and by function, from callgrind on the exported bundle (declared split)."""
     if not (shutil.which("valgrind") and shutil.which("callgrind_annotate")):
         return None
-    plan = make_plan(load(MODEL, Ks=ks), method, h, 1.0)
+    system = load(MODEL, Ks=ks)
+    plan = make_plan(system, make_split(system, "declared" if method.startswith("heerk") else "none"), RunOptions(method, h, 1.0))
     with tempfile.TemporaryDirectory() as tmp:
         d = write_bundle(export_bundle(plan, t_end=1.0), Path(tmp) / "b")
         exe = d / "sim"

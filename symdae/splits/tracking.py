@@ -25,8 +25,8 @@ from symdae.structure import reduced_jacobian_at
 #: A dominant part of rank r needs |lambda_r| >= DOMINANT_GAP |lambda_{r+1}| (eigenvalues of
 #: J by decreasing modulus): the subspace iteration then converges by that factor per step.
 DOMINANT_GAP = 4.0
-#: Subspace iterations per update of a dominant split (from the previous step's bases).
-DOMINANT_ITERATIONS = 2
+#: Subspace iterations per update of a dominant split (from the previous update's bases).
+DOMINANT_ITERATIONS = 1
 #: Largest rank of a dominant split (``SD_RANK_MAX`` of sd_stepper.h).
 RANK_MAX = 2
 
@@ -72,17 +72,22 @@ def dominant_subspace(J: np.ndarray, rank: int) -> tuple[np.ndarray, np.ndarray]
     return V, W
 
 
-def _orthonormalise(Q: np.ndarray) -> np.ndarray:
-    """Modified Gram-Schmidt on the columns (the same operations as sd_stepper.c)."""
+def _orthonormalise(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Modified Gram-Schmidt on the columns (the same operations as sd_stepper.c): ``(Q_out, R)``
+    with ``Q = Q_out R``, ``R`` upper triangular."""
     Q = Q.copy()
-    for a in range(Q.shape[1]):
+    r = Q.shape[1]
+    R = np.zeros((r, r))
+    for a in range(r):
         for b in range(a):
-            Q[:, a] -= (Q[:, a] @ Q[:, b]) * Q[:, b]
+            R[b, a] = Q[:, a] @ Q[:, b]
+            Q[:, a] -= R[b, a] * Q[:, b]
         nrm = np.sqrt(Q[:, a] @ Q[:, a])
         if not (nrm > 0.0 and np.isfinite(nrm)):
             raise SplitError("dominant split: the tracked subspace degenerated (a basis vector vanished)")
         Q[:, a] /= nrm
-    return Q
+        R[a, a] = nrm
+    return Q, R
 
 
 def balancing(J: np.ndarray) -> np.ndarray:
@@ -115,12 +120,16 @@ def track_dominant(J: np.ndarray, d: np.ndarray, Vb: np.ndarray, Wb: np.ndarray,
     """One update of a dominant split (the algorithm of ``update_dominant`` in sd_stepper.c).
 
     On the balanced ``B = D^{-1} J D``: ``iterations`` steps of subspace iteration
-    ``Vb <- orth(B Vb)``, ``Wb <- orth(B^T Wb)`` from the previous bases, then
-    ``L = Vb^T B Vb`` and ``S = V L Wt^T`` with ``V = D Vb``, ``Wt = D^{-1} Wb (Wb^T Vb)^{-T}``:
-    the rank-r part of ``J`` on its dominant invariant subspace (``S V = V L``; ``S = J P``
-    with ``P = V Wt^T`` the spectral projector once the iteration has converged).
-    Balancing matters: on the rotor at Ks = 3e8 the stiff pair makes ``J`` restricted to
-    its subspace 1e8-ill-conditioned, and ``J V`` lost 8 digits to round-off.
+    ``Vb <- orth(B Vb)``, ``Wb <- orth(B^T Wb)`` from the previous bases; then
+    ``S = V L Wt^T`` with ``V = D Vb``, ``Wt = D^{-1} Wb (Wb^T Vb)^{-T}`` and ``L`` the
+    Rayleigh quotient ``Vb^T B Vb``, taken from the last step without another product
+    (``B Vb_old = Vb R`` by the QR, so ``L = R (Vb_old^T B Vb_old) R^{-1}`` when the
+    subspace is invariant): the rank-r part of ``J`` on its dominant invariant subspace
+    (``S = J P`` with ``P = V Wt^T`` the spectral projector once converged).  An update
+    costs ``2 iterations`` products of ``J`` with ``r`` vectors.  ``iterations = 0`` takes
+    the given bases as they are (with the exact Rayleigh quotient).  Balancing matters: on
+    the rotor at Ks = 3e8 the stiff pair makes ``J`` restricted to its subspace
+    1e8-ill-conditioned, and ``J V`` lost 8 digits to round-off.
 
     Returns
     -------
@@ -128,10 +137,13 @@ def track_dominant(J: np.ndarray, d: np.ndarray, Vb: np.ndarray, Wb: np.ndarray,
         The new bases and ``S``.
     """
     B = J * d[None, :] / d[:, None]
-    for _ in range(iterations):
-        Vb = _orthonormalise(B @ Vb)
-        Wb = _orthonormalise(B.T @ Wb)
     L = Vb.T @ B @ Vb
+    for _ in range(iterations):
+        PV = B @ Vb
+        L0 = Vb.T @ PV
+        Vb, R = _orthonormalise(PV)
+        Wb, _ = _orthonormalise(B.T @ Wb)
+        L = R @ L0 @ np.linalg.inv(R)
     M = Wb.T @ Vb
     if abs(np.linalg.det(M)) <= 1e-12:
         raise SplitError("dominant split: the left and right dominant subspaces became orthogonal")

@@ -71,6 +71,22 @@ static void lu_solve(int n, const double* a, const int* piv, const double* rs, c
     for (int k = 0; k < n; ++k) b[k] *= cs[k];
 }
 
+/* Solve A^T x = b with the factors of lu_factor: with B = R A C and P B = L U,
+ * A^T = C^-1 B^T R^-1, so B^T (R^-1 x) = C b: U^T s = C b, L^T u = s, R^-1 x = P^T u. */
+static void lu_solve_t(int n, const double* a, const int* piv, const double* rs, const double* cs, double* b) {
+    for (int k = 0; k < n; ++k) b[k] *= cs[k];
+    for (int k = 0; k < n; ++k) {
+        for (int i = 0; i < k; ++i) b[k] -= a[i + k * n] * b[i];
+        b[k] /= a[k + k * n];
+    }
+    for (int k = n - 1; k >= 0; --k) {
+        for (int i = k + 1; i < n; ++i) b[k] -= a[i + k * n] * b[i];
+        int p = piv[k];
+        if (p != k) { double tmp = b[k]; b[k] = b[p]; b[p] = tmp; }
+    }
+    for (int k = 0; k < n; ++k) b[k] *= rs[k];
+}
+
 static int call(sd_fn fn, sd_work* w, double t, const double* x, const double* y, double* r0, double* r1) {
     w->arg[0] = &t;
     w->arg[1] = x;
@@ -194,11 +210,9 @@ int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterat
     return SD_OK;
 }
 
-/* J = f_x + f_y dG/dx (row-major) at (t, x, y), dG/dx block by block over the output
- * phases (direct: substitution; loop: the equilibrated LU of I - g_LL), as
- * symdae.structure.output_sensitivity. */
-static int reduced_jacobian(const sd_model* m, sd_track* tr, sd_work* w, double t, const double* x, const double* y) {
-    const int nx = SD_NX, ny = SD_NY;
+/* The partial Jacobians f_x, f_y, g_x, g_y (column-major) at (t, x, y), and the
+ * equilibrated LU of every loop's I - g_LL (in tr->lu, one block after another). */
+static int partials(const sd_model* m, sd_track* tr, sd_work* w, double t, const double* x, const double* y) {
     w->arg[0] = &t;
     w->arg[1] = x;
     w->arg[2] = y;
@@ -207,94 +221,204 @@ static int reduced_jacobian(const sd_model* m, sd_track* tr, sd_work* w, double 
     w->res[2] = tr->gx;
     w->res[3] = tr->gy;
     if (m->jacobians(w->arg, w->res, w->iw, w->w, 0)) return 1;
-    double* D = tr->dG;     /* column-major ny x nx; rows of later phases are still zero */
-    double* rhs = tr->work; /* column-major n x nx of the current phase */
-    for (int k = 0; k < ny * nx; ++k) D[k] = 0.0;
+    long off = 0;
+    int poff = 0;
+    for (int p = 0; p < m->nphase; ++p) {
+        const sd_phase* ph = &m->phases[p];
+        if (!ph->loop) continue;
+        const int n = ph->n;
+        double* A = tr->lu + off;
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) A[a + b * n] = (a == b) - tr->gy[ph->idx[a] + ph->idx[b] * SD_NY];
+        if (lu_factor(n, A, tr->piv + poff, tr->rs + poff, tr->cs + poff)) return 1;
+        off += (long)n * n;
+        poff += n;
+    }
+    return 0;
+}
+
+/* Z = (I - g_y)^-1 Q for the r columns of Q (ny x r, column-major), block by block over
+ * the output phases in order (I - g_y is block lower triangular; direct phases have
+ * identity blocks): Z_B = (I - g_BB)^-1 (Q_B + sum_{C < B} g_BC Z_C). */
+static void output_solve(const sd_model* m, const sd_track* tr, int r, const double* Q, double* Z, double* tmp) {
+    const int ny = SD_NY;
+    for (int k = 0; k < ny * r; ++k) Z[k] = 0.0;
+    long off = 0;
+    int poff = 0;
     for (int p = 0; p < m->nphase; ++p) {
         const sd_phase* ph = &m->phases[p];
         const int n = ph->n;
-        for (int j = 0; j < nx; ++j)
+        for (int c = 0; c < r; ++c) {
             for (int a = 0; a < n; ++a) {
                 const int i = ph->idx[a];
-                double acc = tr->gx[i + j * ny];
-                for (int k = 0; k < ny; ++k) acc += tr->gy[i + k * ny] * D[k + j * ny];
-                rhs[a + j * n] = acc;
+                double acc = Q[i + c * ny];
+                for (int k = 0; k < ny; ++k) acc += tr->gy[i + k * ny] * Z[k + c * ny];
+                tmp[a] = acc;
             }
-        if (ph->loop) {
-            double* A = w->J;
-            for (int a = 0; a < n; ++a)
-                for (int b = 0; b < n; ++b) A[a + b * n] = (a == b) - tr->gy[ph->idx[a] + ph->idx[b] * ny];
-            if (lu_factor(n, A, w->piv, w->rs, w->cs)) return 1;
-            for (int j = 0; j < nx; ++j) lu_solve(n, A, w->piv, w->rs, w->cs, rhs + j * n);
+            if (ph->loop) lu_solve(n, tr->lu + off, tr->piv + poff, tr->rs + poff, tr->cs + poff, tmp);
+            for (int a = 0; a < n; ++a) Z[ph->idx[a] + c * ny] = tmp[a];
         }
-        for (int j = 0; j < nx; ++j)
-            for (int a = 0; a < n; ++a) D[ph->idx[a] + j * ny] = rhs[a + j * n];
+        if (ph->loop) { off += (long)n * n; poff += n; }
     }
+}
+
+/* Z = (I - g_y)^-T Q: the same blocks in reverse order, transposed:
+ * Z_B = (I - g_BB)^-T (Q_B + sum_{C > B} g_CB^T Z_C). */
+static void output_solve_t(const sd_model* m, const sd_track* tr, int r, const double* Q, double* Z, double* tmp) {
+    const int ny = SD_NY;
+    for (int k = 0; k < ny * r; ++k) Z[k] = 0.0;
+    long off = 0;
+    int poff = 0;
+    for (int p = 0; p < m->nphase; ++p)
+        if (m->phases[p].loop) { off += (long)m->phases[p].n * m->phases[p].n; poff += m->phases[p].n; }
+    for (int p = m->nphase - 1; p >= 0; --p) {
+        const sd_phase* ph = &m->phases[p];
+        const int n = ph->n;
+        if (ph->loop) { off -= (long)n * n; poff -= n; }
+        for (int c = 0; c < r; ++c) {
+            for (int a = 0; a < n; ++a) {
+                const int i = ph->idx[a];
+                double acc = Q[i + c * ny];
+                for (int k = 0; k < ny; ++k) acc += tr->gy[k + i * ny] * Z[k + c * ny];
+                tmp[a] = acc;
+            }
+            if (ph->loop) lu_solve_t(n, tr->lu + off, tr->piv + poff, tr->rs + poff, tr->cs + poff, tmp);
+            for (int a = 0; a < n; ++a) Z[ph->idx[a] + c * ny] = tmp[a];
+        }
+    }
+}
+
+/* J = f_x + f_y dG/dx (row-major) from the partials, dG/dx = (I - g_y)^-1 g_x column by
+ * column (symdae.structure.output_sensitivity). */
+static void dense_jacobian(const sd_model* m, sd_track* tr) {
+    const int nx = SD_NX, ny = SD_NY;
+    double* D = tr->dG; /* column-major ny x nx */
+    output_solve(m, tr, nx, tr->gx, D, tr->work);
     for (int i = 0; i < nx; ++i)
         for (int j = 0; j < nx; ++j) {
             double acc = tr->fx[i + j * nx];
             for (int k = 0; k < ny; ++k) acc += tr->fy[i + k * nx] * D[k + j * ny];
-            if (!isfinite(acc)) return 1;
             tr->J[i * nx + j] = acc;
         }
-    return 0;
 }
 
-/* Orthonormalise the r columns of the row-major n x r matrix Q (modified Gram-Schmidt).
+/* JU = J U and JtU = J^T U for the r columns of U (row-major nx x r), from the partials
+ * without forming J: J U = f_x U + f_y (I - g_y)^-1 g_x U and
+ * J^T U = f_x^T U + g_x^T (I - g_y)^-T f_y^T U. */
+static void jacobian_products(const sd_model* m, sd_track* tr, int r, const double* U, int transpose, double* out) {
+    const int nx = SD_NX, ny = SD_NY;
+    double* Q = tr->work;               /* ny x r, column-major */
+    double* Z = Q + ny * r + 1;         /* ny x r */
+    double* tmp = Z + ny * r + 1;       /* ny */
+    if (!transpose) {
+        for (int c = 0; c < r; ++c)
+            for (int i = 0; i < ny; ++i) {
+                double acc = 0.0;
+                for (int j = 0; j < nx; ++j) acc += tr->gx[i + j * ny] * U[j * r + c];
+                Q[i + c * ny] = acc;
+            }
+        output_solve(m, tr, r, Q, Z, tmp);
+        for (int i = 0; i < nx; ++i)
+            for (int c = 0; c < r; ++c) {
+                double acc = 0.0;
+                for (int j = 0; j < nx; ++j) acc += tr->fx[i + j * nx] * U[j * r + c];
+                for (int k = 0; k < ny; ++k) acc += tr->fy[i + k * nx] * Z[k + c * ny];
+                out[i * r + c] = acc;
+            }
+        return;
+    }
+    for (int c = 0; c < r; ++c)
+        for (int k = 0; k < ny; ++k) {
+            double acc = 0.0;
+            for (int i = 0; i < nx; ++i) acc += tr->fy[i + k * nx] * U[i * r + c];
+            Q[k + c * ny] = acc;
+        }
+    output_solve_t(m, tr, r, Q, Z, tmp);
+    for (int j = 0; j < nx; ++j)
+        for (int c = 0; c < r; ++c) {
+            double acc = 0.0;
+            for (int i = 0; i < nx; ++i) acc += tr->fx[i + j * nx] * U[i * r + c];
+            for (int k = 0; k < ny; ++k) acc += tr->gx[k + j * ny] * Z[k + c * ny];
+            out[j * r + c] = acc;
+        }
+}
+
+/* Orthonormalise the r columns of the row-major n x r matrix Q (modified Gram-Schmidt),
+ * Q_in = Q_out R with R (r x r, row-major, upper triangular) stored if R is not NULL.
  * Returns 1 if a column vanishes. */
-static int orthonormalise(int n, int r, double* Q) {
+static int orthonormalise(int n, int r, double* Q, double* R) {
     for (int a = 0; a < r; ++a) {
         for (int b = 0; b < a; ++b) {
             double d = 0.0;
             for (int i = 0; i < n; ++i) d += Q[i * r + a] * Q[i * r + b];
             for (int i = 0; i < n; ++i) Q[i * r + a] -= d * Q[i * r + b];
+            if (R) { R[b * r + a] = d; R[a * r + b] = 0.0; }
         }
         double nrm = 0.0;
         for (int i = 0; i < n; ++i) nrm += Q[i * r + a] * Q[i * r + a];
         nrm = sqrt(nrm);
         if (!(nrm > 0.0) || !isfinite(nrm)) return 1;
         for (int i = 0; i < n; ++i) Q[i * r + a] /= nrm;
+        if (R) R[a * r + a] = nrm;
     }
     return 0;
 }
 
-/* Q <- orth(J Q) (transpose: orth(J^T Q)); tmp: n*r doubles. */
-static int power_step(int n, int r, const double* J, int transpose, double* Q, double* tmp) {
+/* P = B Vb (transpose: B^T Wb) for the balanced B = D^-1 J D, by Jacobian products. */
+static void balanced_product(const sd_model* m, sd_track* tr, int transpose, const double* Q, double* P) {
+    const int n = SD_NX, r = tr->rank;
+    double U[SD_TRK_NX * SD_RANK_MAX];
     for (int i = 0; i < n; ++i)
-        for (int a = 0; a < r; ++a) {
-            double acc = 0.0;
-            for (int k = 0; k < n; ++k) acc += (transpose ? J[k * n + i] : J[i * n + k]) * Q[k * r + a];
-            tmp[i * r + a] = acc;
-        }
-    memcpy(Q, tmp, sizeof(double) * n * r);
-    return orthonormalise(n, r, Q);
+        for (int c = 0; c < r; ++c) U[i * r + c] = (transpose ? 1.0 / tr->d[i] : tr->d[i]) * Q[i * r + c];
+    jacobian_products(m, tr, r, U, transpose, P);
+    for (int i = 0; i < n; ++i)
+        for (int c = 0; c < r; ++c) P[i * r + c] *= transpose ? tr->d[i] : 1.0 / tr->d[i];
 }
 
-/* The dominant rank-r part S = V L Wt^T of J (see sd_track), and its coefficient cores. */
-static int update_dominant(sd_track* tr, double h) {
+/* The dominant rank-r part S = V L Wt^T of J (see sd_track): `iterations` steps of
+ * subspace iteration on the balanced B (Vb <- orth(B Vb), Wb <- orth(B^T Wb)) from the
+ * previous update's bases, only products of J with r vectors (never J itself). The last
+ * step also gives the Rayleigh quotient of the new basis without another product: with
+ * B Vb_old = Vb_new R (the QR of the product) and span(Vb_old) invariant,
+ * Vb_new^T B Vb_new = R (Vb_old^T B Vb_old) R^-1. */
+static int update_dominant(const sd_model* m, sd_track* tr, double h) {
     const int n = SD_NX, r = tr->rank;
-    double* B = tr->J; /* balanced in place: B = D^-1 J D */
-    for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) B[i * n + j] *= tr->d[j] / tr->d[i];
-    double* tmp = tr->work;
-    for (int it = 0; it < tr->iterations; ++it)
-        if (power_step(n, r, B, 0, tr->Vb, tmp) || power_step(n, r, B, 1, tr->Wb, tmp)) return 1;
-    /* L = Vb^T B Vb and M = Wb^T Vb (r x r). */
-    double M[SD_RANK_MAX * SD_RANK_MAX];
+    double PV[SD_TRK_NX * SD_RANK_MAX], PW[SD_TRK_NX * SD_RANK_MAX];
+    double L0[SD_RANK_MAX * SD_RANK_MAX], R[SD_RANK_MAX * SD_RANK_MAX];
+    for (int it = 0; it < tr->iterations; ++it) {
+        balanced_product(m, tr, 0, tr->Vb, PV);
+        balanced_product(m, tr, 1, tr->Wb, PW);
+        if (it + 1 == tr->iterations)
+            for (int a = 0; a < r; ++a)
+                for (int b = 0; b < r; ++b) {
+                    double l = 0.0;
+                    for (int i = 0; i < n; ++i) l += tr->Vb[i * r + a] * PV[i * r + b];
+                    L0[a * r + b] = l;
+                }
+        memcpy(tr->Vb, PV, sizeof(double) * n * r);
+        memcpy(tr->Wb, PW, sizeof(double) * n * r);
+        if (orthonormalise(n, r, tr->Vb, R) || orthonormalise(n, r, tr->Wb, 0)) return 1;
+    }
+    /* L = R L0 R^-1 (R upper triangular). */
+    if (r == 1) {
+        tr->L[0] = L0[0];
+    } else {
+        const double i00 = 1.0 / R[0], i11 = 1.0 / R[3], i01 = -R[1] * i00 * i11;
+        const double Ri[4] = {i00, i01, 0.0, i11};
+        double T[4];
+        for (int a = 0; a < 2; ++a)
+            for (int b = 0; b < 2; ++b) T[a * 2 + b] = R[a * 2] * L0[b] + R[a * 2 + 1] * L0[2 + b];
+        for (int a = 0; a < 2; ++a)
+            for (int b = 0; b < 2; ++b) tr->L[a * 2 + b] = T[a * 2] * Ri[b] + T[a * 2 + 1] * Ri[2 + b];
+    }
+    /* M = Wb^T Vb; V = D Vb and Wt = D^-1 Wb M^-T, so that Wt^T V = M^-1 Wb^T Vb = I. */
+    double M[SD_RANK_MAX * SD_RANK_MAX], Mi[SD_RANK_MAX * SD_RANK_MAX];
     for (int a = 0; a < r; ++a)
         for (int b = 0; b < r; ++b) {
-            double l = 0.0, mm = 0.0;
-            for (int i = 0; i < n; ++i) {
-                double bv = 0.0;
-                for (int k = 0; k < n; ++k) bv += B[i * n + k] * tr->Vb[k * r + b];
-                l += tr->Vb[i * r + a] * bv;
-                mm += tr->Wb[i * r + a] * tr->Vb[i * r + b];
-            }
-            tr->L[a * r + b] = l;
+            double mm = 0.0;
+            for (int i = 0; i < n; ++i) mm += tr->Wb[i * r + a] * tr->Vb[i * r + b];
             M[a * r + b] = mm;
         }
-    /* V = D Vb and Wt = D^-1 Wb M^-T, so that Wt^T V = M^-1 Wb^T Vb = I. */
-    double Mi[SD_RANK_MAX * SD_RANK_MAX];
     if (r == 1) {
         if (!(fabs(M[0]) > 1e-12)) return 1;
         Mi[0] = 1.0 / M[0];
@@ -316,9 +440,12 @@ static int update_dominant(sd_track* tr, double h) {
 
 static int update_split(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, const double* x,
                         const double* y) {
-    if (reduced_jacobian(m, tr, w, t, x, y)) return 1;
+    if (partials(m, tr, w, t, x, y)) return 1;
     tr->updates++;
-    if (tr->kind == SD_SPLIT_DOMINANT) return update_dominant(tr, c->h);
+    if (tr->kind == SD_SPLIT_DOMINANT) return update_dominant(m, tr, c->h);
+    dense_jacobian(m, tr);
+    for (int k = 0; k < SD_NX * SD_NX; ++k)
+        if (!isfinite(tr->J[k])) return 1;
     memcpy(tr->S, tr->J, sizeof(double) * SD_NX * SD_NX);
     for (int k = 0; k < SD_NX * SD_NX; ++k) tr->hS[k] = c->h * tr->J[k];
     const int ns = c->ns;

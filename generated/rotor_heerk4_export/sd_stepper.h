@@ -143,6 +143,8 @@ typedef struct {
     int ident[SD_TRK_NX];
     double fx[SD_TRK_NN], fy[SD_TRK_NX * SD_NY + 1], gx[SD_NY * SD_TRK_NX + 1], gy[SD_NY * SD_NY + 1];
     double dG[SD_NY * SD_TRK_NX + 1];
+    double lu[SD_NY * SD_NY + 1], rs[SD_NY + 1], cs[SD_NY + 1];  /* equilibrated LU of each loop's I - g_LL */
+    int piv[SD_NY + 1];
     double work[(long)16 * (SD_PHI_PMAX + 1) * SD_TRK_NN + SD_PHI_WORK(SD_TRK_NX) + 1];
 } sd_track;
 

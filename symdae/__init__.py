@@ -5,7 +5,9 @@ Public API (kept shallow on purpose)::
     import symdae
     system = symdae.load("models/rotor.toml", Ks=3e5)
     report = symdae.check(system)
-    sol = symdae.simulate(system, method="heerk4", step=1e-3, until=10.0)
+    sol = symdae.simulate(system, method="heerk4", step=1e-3, until=10.0)   # split: the analysis's choice
+    rep = symdae.analyze(system, "heerk4", step=1e-2)                       # why (candidates, reason)
+    sol = symdae.simulate(system, split=symdae.make_split(system, "dominant", update_every=2))
 """
 
 from __future__ import annotations
@@ -32,8 +34,10 @@ from symdae.errors import (
     UnknownVariableError,
 )
 
+from symdae.analysis.choice import analyze
 from symdae.structure import check
 from symdae.model.loader import load
+from symdae.splits import make_split
 from symdae.model.system import System
 from symdae.simulate import simulate
 from symdae.solution import Solution
@@ -44,8 +48,10 @@ logging.getLogger("symdae").addHandler(logging.NullHandler())
 __all__ = [
     "Solution",
     "System",
+    "analyze",
     "check",
     "load",
+    "make_split",
     "simulate",
     "BuildError",
     "CodegenError",

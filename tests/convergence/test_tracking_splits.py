@@ -115,3 +115,26 @@ def test_bad_tracking_options() -> None:
         make_split(s, "dominant", update_every=0)
     with pytest.raises(SplitError, match="largest supported rank"):
         make_split(s, "dominant", rank=3)
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_split_update_failure_is_reported(backend: str) -> None:
+    """``x2`` turns negative at t = 0.5, where d sqrt(x2)/dx2 is not finite: the update of the
+    relinearised split at the start of step 5 fails, as a SolverError of kind ``split`` (the
+    one-stage exponential Euler never evaluates f there before)."""
+    import casadi as ca
+
+    from symdae.errors import SolverError
+    from symdae.model.submodel import SubmodelBuilder
+    from symdae.model.system import System
+
+    t = ca.SX.sym("t")
+    b = SubmodelBuilder("m", t=t)
+    x1 = b.state("x1", 1.0)
+    x2 = b.state("x2", 0.45)
+    b.der("x1", -x1 + 1e-9 * ca.sqrt(x2))
+    b.der("x2", -1.0 + 0 * x2)
+    system = System.couple("sqrt_edge", [b.build()], {})
+    with pytest.raises(SolverError, match="could not be updated") as exc:
+        simulate(system, "heerk1", step=0.125, until=1.0, split=make_split(system, "relinearised"), backend=backend)
+    assert exc.value.info.kind == "split" and exc.value.info.step == 5 and exc.value.info.time == 0.5

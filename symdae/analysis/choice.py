@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symdae.analysis.modes import _output_sensitivity, stiff_leak, stiff_modes
+from symdae.analysis.modes import output_sensitivity_at, stiff_leak, stiff_modes
 from symdae.analysis.prediction import DEFAULT_HORIZON, forcing_resolution, predict_split
 from symdae.analysis.results import Analysis, Candidate
 from symdae.analysis.sampling import DEFAULT_PRELIMINARY, DEFAULT_SAMPLES, sample_jacobians
@@ -160,7 +160,7 @@ def analyze(
         jacobian_parameter_derivative(system, stiff_param)  # validates the name
     times, Js = sample_jacobians(system, samples, preliminary, backend)
     J0 = Js[0]
-    Gx = _output_sensitivity(system, system.t0, system.x0)
+    Gx = output_sensitivity_at(system, system.t0, system.x0)
     eig_J = np.linalg.eigvals(J0) if J0.size else np.zeros(0, dtype=complex)
     eig_J = eig_J[np.lexsort((-eig_J.imag, -np.abs(eig_J)))]
     rho_J = max(_rho(J) for J in Js)

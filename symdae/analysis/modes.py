@@ -79,7 +79,7 @@ class StiffMode:
         }
 
 
-def _output_sensitivity(system: System, t: float, x: np.ndarray) -> np.ndarray:
+def output_sensitivity_at(system: System, t: float, x: np.ndarray) -> np.ndarray:
     """``(I - g_y)^{-1} g_x`` at ``(t, x, G(t, x))``."""
     if system.n_y == 0:
         return np.zeros((0, system.n_x))

@@ -34,13 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symdae.splits.types import Split
 from symdae.errors import FailureInfo, FailureKind, MethodError, SolverError
-from symdae.structure import Structure
 from symdae.methods import Coefficients, Method, get_method
 from symdae.model.system import System
 from symdae.runtime.limits import check_run_size
-from symdae.structure import newton_outputs, structure_of
+from symdae.splits.types import Split
+from symdae.structure import Structure, newton_outputs, structure_of
 
 
 log = logging.getLogger(__name__)

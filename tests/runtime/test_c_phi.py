@@ -41,7 +41,7 @@ from symdae.methods.phi import phi_functions, phi_scalar
 from symdae.methods.registry import get_method
 from symdae.methods.tableau import Coefficients, Method, phi
 from symdae.runtime.coeff_table import method_entries, pack_entries, pack_method, unpack_coefficients
-from symdae.runtime.phi_c import NDEG, PMAX, PhiKernel, build_phi_kernel, taylor_theta
+from symdae.runtime.phi_c import PMAX, PhiKernel, build_phi_kernel, taylor_theta
 
 pytestmark = pytest.mark.skipif(not has_compiler(), reason="no C compiler")
 

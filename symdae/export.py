@@ -310,6 +310,7 @@ def baked_source(data: CoefficientData, plan: Plan, comment: Mapping[str, str], 
         "newton_tol": repr(plan.newton_tol), "newton_max": str(int(plan.newton_max_iter)),
         "blowup": repr(plan.blowup), "blowup_y": repr(plan.blowup_y), "p": "sd_default_p",
         "inputs": "0 /* set by sd_sim_init: the sd_sim's own inputs */",
+        "modal": "0 /* every block of S keeps dense coefficients in an export */",
     })
     tableau = _initialisers(Tableau, {
         "ns": str(tab.ns), "nc": str(len(tab.c)), "pmax": str(tab.pmax), "nerr": str(tab.nerr), "c": "sd_tab_c", "start": "sd_tab_start",

@@ -12,6 +12,10 @@ Names say what they compute (acados habit): for a model ``rotor``
 
 * ``rotor_f(t, x, y, p, u) -> f``: the full right-hand side (the stepper subtracts ``S x``
   block by block, so one build serves every split);
+* ``rotor_frows(t, x, y, p, u) -> f[rows]``: the :attr:`~symdae.model.system.Equations.coupled_rows`
+  of ``f``, generated when they are at most half of the rows of a model with at least
+  :data:`MODAL_MIN` states: a run with a modal block evaluates only them (``N`` is zero on
+  the other rows, see sd_modal in sd_stepper.h);
 * per output phase ``k`` (see :class:`~symdae.structure.Structure`):
   direct phases ``rotor_out<k>(t, x, y, p) -> y_k``; loop phases
   ``rotor_res<k>(t, x, y, p) -> g_L`` and ``rotor_jac<k>(t, x, y, p) -> (g_L, dg_L/dy_L)``
@@ -47,6 +51,9 @@ from symdae.model.system import ARGUMENT_NAMES, System
 #: ``SD_TRACK_NX_MAX`` of sd_stepper.h: splits that follow the solution are compiled in up to
 #: this ``n_x``, so the dense partial Jacobians are generated only up to it.
 TRACK_NX_MAX = 64
+#: The smallest symmetric block of ``S`` that the compiled stepper advances in its eigenbasis
+#: (sd_modal); smaller blocks keep dense coefficient matrices.
+MODAL_MIN = 32
 
 
 @dataclass(frozen=True)
@@ -68,9 +75,12 @@ class ModelFunctions:
     f: ca.Function
     jacobians: ca.Function | None
     phases: tuple[PhaseFunctions, ...]
+    f_rows: ca.Function | None = None
+    rows: tuple[int, ...] = ()
 
     def all(self) -> tuple[ca.Function, ...]:
-        out = [self.f] + ([self.jacobians] if self.jacobians is not None else [])
+        out = [self.f] + ([self.f_rows] if self.f_rows is not None else [])
+        out += [self.jacobians] if self.jacobians is not None else []
         for ph in self.phases:
             out.append(ph.eval)
             if ph.jac is not None:
@@ -107,6 +117,12 @@ def lu_cost(m: int) -> float:
     return 2.0 * m**3 / 3.0 + 2.0 * m**2
 
 
+def has_row_function(system: System) -> bool:
+    """Whether the generated code has ``f_rows`` (the coupled rows of ``f``): for models of at
+    least :data:`MODAL_MIN` states whose coupled rows are at most half of all rows."""
+    return system.n_x >= MODAL_MIN and 2 * len(system.equations.coupled_rows) <= system.n_x
+
+
 def model_functions(system: System, structure: Structure) -> ModelFunctions:
     """Build the Functions to generate, with the parameters as the run-time argument ``p``.
 
@@ -118,6 +134,10 @@ def model_functions(system: System, structure: Structure) -> ModelFunctions:
     name = system.name
     f_sym, g = system.f_sym, system.g_sym
     f = _smaller(f"{name}_f", args, [f_sym], io, ["f"])
+    rows = system.equations.coupled_rows
+    f_rows = None
+    if has_row_function(system):
+        f_rows = _smaller(f"{name}_frows", args, [f_sym[list(rows)] if rows else ca.SX(0, 1)], io, ["f_rows"])
     jacobians = None
     if system.n_x <= TRACK_NX_MAX:
         jacobians = _smaller(f"{name}_jacobians", args, [ca.jacobian(e, v) for e in (f_sym, g) for v in (x, y)], io,
@@ -141,4 +161,4 @@ def model_functions(system: System, structure: Structure) -> ModelFunctions:
         else:
             out = _smaller(f"{name}_out{k}", args, [gk], io, ["y_k"])
             phases.append(PhaseFunctions(False, False, blk.indices, out, None))
-    return ModelFunctions(f=f, jacobians=jacobians, phases=tuple(phases))
+    return ModelFunctions(f=f, jacobians=jacobians, phases=tuple(phases), f_rows=f_rows, rows=rows if f_rows else ())

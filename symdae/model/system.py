@@ -185,6 +185,48 @@ class Equations:
         outs = [ca.densify(ca.jacobian(e, v)) for e in (f, g) for v in (x, y)]
         return ca.Function("jacobians", self.arguments, outs)
 
+    @cached_property
+    def coupled_rows(self) -> tuple[int, ...]:
+        """The rows of ``f`` that are not linear in ``x`` with constant coefficients (ascending).
+
+        A row is *linear* when it depends on none of ``t``, ``y``, ``u``, its ``x``-Jacobian
+        depends on the parameters only and it has no constant term (it vanishes at
+        ``x = 0``, structurally).  On every other row, ``f = J_lin(p) x`` exactly
+        (:attr:`linear_jacobian_fn`), so ``N = f - S x`` is exactly zero there for a split
+        ``S`` with the same rows, and the stepper evaluates only these rows of ``f``."""
+        f = self.coupled[0]
+        n = f.shape[0]
+        other = ca.vertcat(self.t_sym, self.y_sym, self.u_sym)
+        coupled = set(ca.jacobian(f, other).sparsity().get_triplet()[0]) if other.numel() else set()
+        jx = ca.jacobian(f, self.x_sym)
+        rows, _cols = jx.sparsity().get_triplet()
+        variables = ca.vertcat(self.x_sym, other)
+        coupled.update(r for k, r in enumerate(rows) if ca.depends_on(jx.nz[k], variables))
+        at_zero = ca.substitute(f, self.x_sym, ca.DM.zeros(self.x_sym.shape)) if n else f
+        coupled.update(r for r in range(n) if not at_zero[r].is_zero())
+        return tuple(sorted(coupled))
+
+    @cached_property
+    def linear_rows(self) -> tuple[int, ...]:
+        """The rows of ``f`` that are not :attr:`coupled_rows`."""
+        coupled = set(self.coupled_rows)
+        return tuple(r for r in range(self.x_sym.numel()) if r not in coupled)
+
+    @cached_property
+    def linear_jacobian_fn(self) -> ca.Function:
+        """``J_lin(p)``: the ``x``-Jacobian of the :attr:`linear_rows` of ``f`` (sparse), ``f = J_lin x`` there."""
+        rows = list(self.linear_rows)
+        J = ca.jacobian(self.coupled[0][rows], self.x_sym) if rows else ca.SX(0, self.x_sym.numel())
+        return ca.Function("linear_jacobian", [self.p_sym], [J])
+
+    @cached_property
+    def read_states(self) -> tuple[int, ...]:
+        """The states (ascending) that the :attr:`coupled_rows` of ``f`` and the outputs ``g`` read."""
+        rows = list(self.coupled_rows)
+        exprs = ca.vertcat(self.coupled[0][rows], self.coupled[1]) if rows else self.coupled[1]
+        read = {v.element_hash() for v in ca.symvar(exprs)}
+        return tuple(k for k in range(self.x_sym.numel()) if self.x_sym[k].element_hash() in read)
+
     @property
     def arguments(self) -> list[ca.SX]:
         """The symbols of :data:`ARGUMENT_NAMES`: ``(t, x, y, p, u)``."""

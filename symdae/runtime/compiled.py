@@ -42,6 +42,7 @@ from symdae.runtime.layout import (
     Fail,
     I,
     InputsStruct,
+    Modal,
     Tableau,
     TableauStruct,
     block_coeffs_scratch,
@@ -52,6 +53,7 @@ from symdae.runtime.layout import (
     zero_group_coefficients,
 )
 from symdae.runtime.limits import MAX_STORED_BYTES
+from symdae.runtime.modal import modal_blocks, split_blocks
 from symdae.runtime.plan import LATTICE, Plan, RawResult, Segment, blowup_limit, solver_error
 from symdae.structure import INIT_NEWTON_MAX_ITER, INIT_NEWTON_TOL, newton_outputs
 
@@ -84,6 +86,8 @@ def _load(library: Path) -> C.CDLL:
     lib.sd_initial_outputs.argtypes = [C.c_void_p, C.POINTER(Coeffs), C.c_double, D, D, C.POINTER(Counts), C.POINTER(Fail)]
     lib.sd_block_coeffs.restype = C.c_int
     lib.sd_block_coeffs.argtypes = [C.POINTER(Tableau), C.c_double, C.c_int, I, D, D, D, D, D, D]
+    lib.sd_modal_coeffs.restype = C.c_int
+    lib.sd_modal_coeffs.argtypes = [C.POINTER(Tableau), C.c_double, C.c_int, I, D, C.c_int, D, D]
     check_layout(lib)
     return lib
 
@@ -102,7 +106,8 @@ def _scalar_coefficients(method: Method) -> Coefficients:
 def segment_coefficients(lib: C.CDLL, plan: Plan, seg: Segment) -> CoefficientData:
     """A segment's coefficients in the block layout of ``sd_coeffs``; the dense blocks'
     ``E``, ``A``, ``B`` (and error weights ``D``) of ``seg.h S`` by ``sd_block_coeffs`` in
-    the loaded library.
+    the loaded library, and the diagonal entries of the modal blocks
+    (:mod:`symdae.runtime.modal`) by ``sd_modal_coeffs``.
 
     Raises
     ------
@@ -113,28 +118,50 @@ def segment_coefficients(lib: C.CDLL, plan: Plan, seg: Segment) -> CoefficientDa
     ns = method.stage_count
     tab = _tableau(method)
     nd = ns + 1 if tab.nerr else 0
-    lay = block_layout(plan.split.constant_S, plan.split.blocks())
+    S = plan.split.constant_S
+    dense, modal = split_blocks(S, plan.split.blocks())
+    lay = block_layout(S, dense)
     if lay.zero_state is None:
         az, bz, dz = np.zeros((ns, ns)), np.zeros(ns), np.zeros(nd)
     else:
         az, bz, dz = zero_group_coefficients(ns, _scalar_coefficients(method))
     nn = int(np.sum(lay.blk_size.astype(np.int64) ** 2))
     E, A, B, Dw = np.zeros((ns + 1) * nn), np.zeros(ns * ns * nn), np.zeros(ns * nn), np.zeros(nd * nn)
-    if nn:
-        scratch = np.empty(block_coeffs_scratch(tab, int(lay.blk_size.max())))
-        bs, bS = np.ascontiguousarray(lay.blk_size), np.ascontiguousarray(lay.blk_S)
-        with TableauStruct(tab) as st:
+    mod = modal_blocks(plan.system, S, dense, modal) if modal else None
+    mod_coef = np.zeros(tab.n_entry * mod.n_states) if mod else None
+    scratch = np.empty(block_coeffs_scratch(tab, int(lay.blk_size.max(initial=1))))
+    with TableauStruct(tab) as st:
+        rc = 0
+        if nn:
+            bs, bS = np.ascontiguousarray(lay.blk_size), np.ascontiguousarray(lay.blk_S)
             rc = lib.sd_block_coeffs(st, seg.h, len(bs), iptr(bs), dptr(bS), dptr(E), dptr(A), dptr(B),
                                      dptr(Dw) if nd else None, dptr(scratch))
-        if rc:
-            raise SolverError(f"split '{plan.split.name}': the phi-functions of h S (h = {seg.h:g}) cannot be formed; "
-                              "S is not finite")
+        if mod and not rc:
+            rc = lib.sd_modal_coeffs(st, seg.h, len(mod.size), iptr(mod.size), dptr(mod.lam), tab.n_entry, dptr(mod_coef),
+                                     dptr(scratch))
+    if rc:
+        raise SolverError(f"split '{plan.split.name}': the phi-functions of h S (h = {seg.h:g}) cannot be formed; "
+                          "S is not finite")
     return CoefficientData(ns=ns, h=float(seg.h), c=np.asarray(method.c, dtype=float), az=az, bz=bz,
                            blk_size=lay.blk_size, blk_idx=lay.blk_idx, blk_S=lay.blk_S, blk_E=E, blk_A=A, blk_B=B,
-                           dz=dz, blk_D=Dw)
+                           dz=dz, blk_D=Dw, modal=mod, mod_coef=mod_coef)
 
 
-def _coeff_struct(data: CoefficientData, plan: Plan, inputs: InputsStruct) -> tuple[Coeffs, list[np.ndarray]]:
+def _modal_struct(data: CoefficientData) -> tuple[Modal, list[np.ndarray]]:
+    """The ``sd_modal`` of a segment's modal blocks, and the arrays it points into (keep them alive)."""
+    mod = data.modal
+    assert mod is not None and data.mod_coef is not None
+    keep = [np.ascontiguousarray(a if a.size else np.zeros(1, dtype=a.dtype)) for a in
+            (mod.size, mod.idx, mod.Q, mod.lam, data.mod_coef, mod.nread, mod.read, mod.nrow,
+             mod.row, mod.state_blk, mod.state_pos)]
+    size, idx, Q, lam, cf, nread, read, nrow, row, sblk, spos = keep
+    nentry = data.mod_coef.size // max(mod.n_states, 1)
+    st = Modal(len(mod.size), iptr(size), iptr(idx), dptr(Q), dptr(lam), dptr(cf), nentry, iptr(nread), iptr(read),
+               iptr(nrow), iptr(row), int(mod.sparse), iptr(sblk), iptr(spos))
+    return st, keep
+
+
+def _coeff_struct(data: CoefficientData, plan: Plan, inputs: InputsStruct) -> tuple[Coeffs, list[object]]:
     """The ``sd_coeffs`` of a segment, and the arrays it points into (keep them alive).
 
     ``p`` is the plan's parameter vector: the generated functions read it at run time;
@@ -142,10 +169,14 @@ def _coeff_struct(data: CoefficientData, plan: Plan, inputs: InputsStruct) -> tu
     ``blowup_y`` is left infinite: it needs the initial outputs (:func:`_initial_outputs`)."""
     arrays = (data.c, data.az, data.bz, data.blk_size, data.blk_idx, data.blk_S, data.blk_E, data.blk_A, data.blk_B, data.dz,
               data.blk_D, plan.system.p_values)
-    keep = [np.ascontiguousarray(a) for a in arrays]
+    keep: list[object] = [np.ascontiguousarray(a) for a in arrays]
     # Empty arrays still need a valid pointer.
     keep = [a if a.size else np.zeros(1, dtype=a.dtype) for a in keep]
     c, az, bz, bs, bi, bS, bE, bA, bB, dz, bD, p = keep
+    modal = None
+    if data.modal is not None:
+        modal, mkeep = _modal_struct(data)
+        keep += [modal, *mkeep]
     st = Coeffs(
         data.ns, data.h, dptr(c),
         dptr(az), dptr(bz),
@@ -153,7 +184,7 @@ def _coeff_struct(data: CoefficientData, plan: Plan, inputs: InputsStruct) -> tu
         dptr(bS), dptr(bE), dptr(bA), dptr(bB),
         dptr(dz) if data.dz.size else None, dptr(bD),
         plan.newton_tol, plan.newton_max_iter, plan.blowup, math.inf,
-        dptr(p), inputs.address,
+        dptr(p), inputs.address, C.addressof(modal) if modal is not None else None,
     )
     return st, keep
 
@@ -244,7 +275,7 @@ def _run_adaptive(lib: C.CDLL, plan: Plan, progress: Callable[[int, int], None] 
     packed = _tableau(plan.method)
     tab = TableauStruct(packed)
     m_max = int(np.max(data.blk_size, initial=1))
-    slot = packed.n_entry * max(data.sum_mm, 1)
+    slot = packed.n_entry * max(data.sum_mm + (data.modal.n_states if data.modal else 0), 1)
     nslot = int(max(1, min(NSLOT_MAX, CACHE_BYTES // (8 * slot))))
     cache = np.zeros(nslot * slot)
     # sd_adapt.scratch: the entries of one block, its hS, and the phi workspace (sd_phi.h).

@@ -22,6 +22,7 @@ from symdae.errors import FailureKind, SymdaeError
 from symdae.methods import Coefficients
 from symdae.runtime.coeff_table import TableauData
 from symdae.runtime.inputs import InputTable
+from symdae.runtime.modal import ModalBlocks
 from symdae.runtime.plan import Plan, Segment
 
 D = C.POINTER(C.c_double)
@@ -91,6 +92,16 @@ class Coeffs(C.Structure):
         ("newton_tol", C.c_double), ("newton_max", C.c_int), ("blowup", C.c_double), ("blowup_y", C.c_double),
         ("p", D),
         ("inputs", C.c_void_p),
+        ("modal", C.c_void_p),
+    ]
+
+
+class Modal(C.Structure):
+    """``sd_modal`` (sd_stepper.h): the modal blocks of a run (:mod:`symdae.runtime.modal`)."""
+
+    _fields_ = [
+        ("nmod", C.c_int), ("size", I), ("idx", I), ("Q", D), ("lam", D), ("coef", D), ("nentry", C.c_int),
+        ("nread", I), ("read", I), ("nrow", I), ("row", I), ("sparse", C.c_int), ("state_blk", I), ("state_pos", I),
     ]
 
 
@@ -144,7 +155,7 @@ class Fail(C.Structure):
 
 
 #: Mirrors in the order of ``sd_layout(which)`` in sd_stepper.c.
-_MIRRORS = (Coeffs, Counts, Fail, Tableau, Adapt, AdaptStats, Inputs)
+_MIRRORS = (Coeffs, Counts, Fail, Tableau, Adapt, AdaptStats, Inputs, Modal)
 
 
 def check_layout(lib: C.CDLL) -> None:
@@ -173,7 +184,8 @@ MORE = 100
 
 @dataclass(frozen=True)
 class CoefficientData:
-    """Coefficients in the block layout of ``sd_coeffs`` (see sd_stepper.h)."""
+    """Coefficients in the block layout of ``sd_coeffs`` (see sd_stepper.h); ``modal`` and
+    ``mod_coef`` (the diagonal entries, ``sd_modal.coef``) for the compiled backend's modal blocks."""
 
     ns: int
     h: float
@@ -188,6 +200,8 @@ class CoefficientData:
     blk_B: np.ndarray
     dz: np.ndarray
     blk_D: np.ndarray
+    modal: ModalBlocks | None = None
+    mod_coef: np.ndarray | None = None
 
     @property
     def sum_mm(self) -> int:

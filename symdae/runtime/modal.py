@@ -1,0 +1,162 @@
+"""Modal blocks: large symmetric blocks of ``S`` advanced in their eigenbasis (``sd_modal``).
+
+For a symmetric block ``S_b = Q diag(lam) Q^T`` (``Q`` orthogonal) every coefficient of an
+exponential Runge-Kutta method is ``Q diag(phi(h lam)) Q^T``: in the coordinates
+``z = Q^T x_b`` the method is exact diagonal arithmetic, and no ``m x m`` phi-function
+matrix is ever formed (the "exact transform" of Hochbruck & Ostermann, Acta Numerica 19
+(2010), Sec. 2.3, for operators with a known eigenbasis, such as the discrete Laplacian).
+A stage then costs ``O(m)`` per state the model reads and per row where ``N = f - S x``
+can be nonzero, instead of the ``O(m^2)`` per coefficient of dense matrices:
+
+* the model reads few states of the block (:attr:`~symdae.model.system.Equations.read_states`):
+  the stage values ``X = Q z`` are formed only there;
+* ``N`` is structurally zero on the rows where ``f`` is linear in ``x`` with the same
+  constant coefficients as ``S`` (:attr:`~symdae.model.system.Equations.coupled_rows`;
+  checked here numerically for the run's parameters): ``Q^T N`` is a sum over the few
+  other rows, and only those rows of ``f`` are evaluated (the generated ``f_rows``).
+
+Where either does not hold (a *dense* coupling), the stage still costs two ``m x m``
+products (``Q z`` and ``Q^T N``) instead of one per coefficient.  The blocks' states are
+formed in full only on stored steps.  The eigen-decomposition (LAPACK ``dsyevd`` through
+NumPy) is done once per ``S``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from symdae.codegen.functions import MODAL_MIN, has_row_function
+from symdae.model.system import System
+
+log = logging.getLogger(__name__)
+
+#: Largest difference between a linear row of ``S`` and the constant Jacobian row of ``f``,
+#: relative to the row's largest entry, for which ``N`` counts as exactly zero there.
+ROW_MATCH_RTOL = 4 * np.finfo(float).eps
+
+
+@dataclass(frozen=True)
+class ModalBlocks:
+    """The modal blocks of a constant ``S``, in the layout of ``sd_modal`` (sd_stepper.h).
+
+    Attributes
+    ----------
+    size, idx
+        Block sizes and their state indices, block after block (int32).
+    Q, lam
+        Per block the orthonormal eigenvectors (``m x m`` row-major: state, mode) and the eigenvalues.
+    nread, read
+        Per block the positions whose stage values are formed (the states the model reads,
+        or every position without ``sparse``).
+    nrow, row
+        Per block the positions where ``N`` can be nonzero (every position without ``sparse``).
+    sparse
+        ``N`` is zero outside the model's coupled rows, which the generated ``f_rows`` evaluates.
+    state_blk, state_pos
+        Per state: ``-1`` zero group, ``0 .. nblk-1`` dense block, ``nblk + b`` modal block ``b``;
+        and its position in the block (int32; for ``sparse``).
+    """
+
+    size: np.ndarray
+    idx: np.ndarray
+    Q: np.ndarray
+    lam: np.ndarray
+    nread: np.ndarray
+    read: np.ndarray
+    nrow: np.ndarray
+    row: np.ndarray
+    sparse: bool
+    state_blk: np.ndarray
+    state_pos: np.ndarray
+
+    @property
+    def n_states(self) -> int:
+        """States in modal blocks (the length of ``lam``)."""
+        return int(self.lam.size)
+
+
+def is_modal(S: np.ndarray, block: np.ndarray) -> bool:
+    """Whether a diagonal block of ``S`` runs as a modal block: at least :data:`MODAL_MIN`
+    states and exactly symmetric (nonzero: zero blocks are the scalar group)."""
+    if len(block) < MODAL_MIN:
+        return False
+    Sb = S[np.ix_(block, block)]
+    return bool(np.any(Sb)) and np.array_equal(Sb, Sb.T)
+
+
+def split_blocks(S: np.ndarray, blocks: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The blocks of ``S`` that keep dense coefficients, and the modal ones (:func:`is_modal`)."""
+    dense, modal = [], []
+    for b in blocks:
+        (modal if is_modal(S, np.asarray(b)) else dense).append(np.asarray(b))
+    return dense, modal
+
+
+@lru_cache(maxsize=32)
+def _eigh(m: int, packed: bytes) -> tuple[np.ndarray, np.ndarray]:
+    lam, Q = np.linalg.eigh(np.frombuffer(packed, dtype=float).reshape(m, m))
+    return lam, np.ascontiguousarray(Q)
+
+
+def sparse_coupling(system: System, S: np.ndarray) -> bool:
+    """Whether ``N = f - S x`` is exactly zero on every linear row of ``f``
+    (:attr:`~symdae.model.system.Equations.linear_rows`, where ``f = J_lin(p) x``): ``S``
+    has the row of ``J_lin`` there (to :data:`ROW_MATCH_RTOL`), and the library has the
+    generated ``f_rows``."""
+    eq = system.equations
+    if not has_row_function(system):
+        return False
+    rows = list(eq.linear_rows)
+    if not rows:
+        return True
+    J = np.asarray(eq.linear_jacobian_fn(system.p_values).full(), dtype=float)
+    Sr = S[rows, :]
+    scale = np.max(np.abs(J), axis=1, initial=0.0)[:, None]
+    return bool(np.all(np.abs(Sr - J) <= ROW_MATCH_RTOL * scale))
+
+
+def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], modal: Sequence[np.ndarray]) -> ModalBlocks:
+    """The ``sd_modal`` data of the ``modal`` blocks of ``S`` (``dense``: the other nonzero blocks, in ``sd_coeffs`` order)."""
+    n = system.n_x
+    sparse = sparse_coupling(system, S)
+    eq = system.equations
+    read_set, row_set = set(eq.read_states), set(eq.coupled_rows)
+    state_blk = np.full(n, -1, dtype=np.int32)
+    state_pos = np.zeros(n, dtype=np.int32)
+    dense_nonzero = [b for b in dense if np.any(S[np.ix_(b, b)])]
+    for k, b in enumerate(dense_nonzero):
+        state_blk[b] = k
+        state_pos[b] = np.arange(len(b))
+    Qs, lams, reads, rows, nread, nrow = [], [], [], [], [], []
+    for k, b in enumerate(modal):
+        m = len(b)
+        lam, Q = _eigh(m, np.ascontiguousarray(S[np.ix_(b, b)]).tobytes())
+        Qs.append(Q.ravel())
+        lams.append(lam)
+        state_blk[b] = len(dense_nonzero) + k
+        state_pos[b] = np.arange(m)
+        rd = [r for r in range(m) if int(b[r]) in read_set] if sparse else list(range(m))
+        rw = [r for r in range(m) if int(b[r]) in row_set] if sparse else list(range(m))
+        reads.extend(rd)
+        rows.extend(rw)
+        nread.append(len(rd))
+        nrow.append(len(rw))
+        log.info("modal block of %d states (eigenvalues %.3g .. %.3g): %d read, %d coupled rows%s", m, lam[0], lam[-1],
+                 len(rd), len(rw), "" if sparse else " (dense coupling: N is not zero on the linear rows)")
+
+    def i32(v: Sequence[int]) -> np.ndarray:
+        return np.asarray(v, dtype=np.int32)
+
+    return ModalBlocks(
+        size=i32([len(b) for b in modal]),
+        idx=i32(np.concatenate(modal)) if modal else i32([]),
+        Q=np.concatenate(Qs) if Qs else np.zeros(0),
+        lam=np.concatenate(lams) if lams else np.zeros(0),
+        nread=i32(nread), read=i32(reads), nrow=i32(nrow), row=i32(rows),
+        sparse=sparse, state_blk=state_blk, state_pos=state_pos,
+    )

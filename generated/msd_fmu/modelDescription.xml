@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="msd"
-  guid="{faada155-564d-41db-8e53-68dc419fa79b}"
+  guid="{27e1ac7f-9e99-452d-8d6e-940da1a3a912}"
   description="mass-spring-damper m x'' + c x' + k x = F(t) with the force F as an external input"
   generationTool="symdae 0.1.0 (CasADi 3.8.2): hochost4, h = 0.01, split declared"
   variableNamingConvention="flat"

@@ -4,6 +4,8 @@
 static const int sd_phase0_idx[] = {5, 4};
 static const int sd_phase1_idx[] = {0, 1, 2, 3, 6};
 
+static const int sd_f_rows[] = {0};
+
 static const sd_phase sd_phases[] = {
     {0, 0, 2, sd_phase0_idx, rotor_out0, 0, 0},
     {1, 1, 5, sd_phase1_idx, rotor_res1, rotor_jac1, rotor_sol1},
@@ -54,4 +56,4 @@ const char* const sd_u_names[] = {
     ""
 };
 
-const sd_model sd_the_model = {14, 7, 2, rotor_f, rotor_jacobians, sd_phases, sd_x_names, sd_y_names, 0, sd_u_names};
+const sd_model sd_the_model = {14, 7, 2, rotor_f, 0, 0, sd_f_rows, rotor_jacobians, sd_phases, sd_x_names, sd_y_names, 0, sd_u_names};

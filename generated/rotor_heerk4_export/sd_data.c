@@ -98,7 +98,8 @@ const sd_coeffs sd_the_coeffs = {
     .blowup = 101000000.0,
     .blowup_y = 800000000.0,
     .p = sd_default_p,
-    .inputs = 0 /* set by sd_sim_init: the sd_sim's own inputs */
+    .inputs = 0 /* set by sd_sim_init: the sd_sim's own inputs */,
+    .modal = 0 /* every block of S keeps dense coefficients in an export */
 };
 
 static const double sd_tab_c[] = {

@@ -7,7 +7,9 @@
  *     N_i = f(t_i, X_i, Y_i) - S X_i,        x_{n+1} = E_end x_n + h sum_i B_i N_i.
  * Coefficients are data (sd_coeffs), computed once in Python. S is block diagonal:
  * states whose S rows/columns are zero share scalar coefficients (a_ij(0) I);
- * the other states form small dense blocks with their own matrices.
+ * the other states form small dense blocks with their own matrices, or (large symmetric
+ * blocks, sd_modal) are advanced in the eigenbasis of their block, where every coefficient
+ * is diagonal.
  *
  * Sizes come from the generated "sd_model.h" (SD_NX, SD_NY, work sizes), so nothing is
  * allocated on the heap: all scratch memory lives in sd_work.
@@ -64,6 +66,9 @@ typedef struct {
 typedef struct {
     int nx, ny, nphase;
     sd_fn f;                 /* full right-hand side f(t, x, y, p, u) */
+    sd_fn f_rows;            /* the rows `rows` of f (or 0): all others are linear in x with constant coefficients */
+    int nrows;
+    const int* rows;         /* [nrows] ascending */
     sd_fn jacobians;         /* (f_x, f_y, g_x, g_y) dense column-major, for splits that follow the solution */
     const sd_phase* phases;
     const char* const* x_names;
@@ -81,6 +86,33 @@ typedef struct {
     const double* t;         /* [n] */
     const double* v;         /* [n * SD_NU] row-major */
 } sd_inputs;
+
+/* Modal blocks: a symmetric block S_b = Q diag(lam) Q^T (Q orthogonal, Q[r*m + k]: state r,
+ * mode k) is advanced in z = Q^T x_b, where every tableau entry is the diagonal
+ * coef[e*m + k] = entry e at h lam_k. A stage needs x only where the model reads it
+ * (positions `read` of the block) and N only where it can be nonzero (positions `row`), so a
+ * step costs O(m) per read or row instead of the O(m^2) of dense matrices; the whole block
+ * is formed (x_b = Q z) only when the step is stored.
+ * With `sparse`, f is evaluated by sd_model.f_rows: N is exactly zero outside sd_model.rows
+ * (the plan checked that S equals the constant Jacobian of every other row), and
+ * state_blk/state_pos locate each row's block for S X (-1: zero group; 0..nblk-1: dense
+ * block; nblk + b: modal block b). Without it, read and row list every position. */
+typedef struct {
+    int nmod;
+    const int* size;         /* [nmod] */
+    const int* idx;          /* [sum sizes] state indices, block after block */
+    const double* Q;         /* per block m*m */
+    const double* lam;       /* [sum sizes] */
+    const double* coef;      /* per block nentry*m */
+    int nentry;              /* SD_TAB_NENTRY(ns), or SD_TAB_NENTRY_EST(ns) with error weights */
+    const int* nread;        /* [nmod] */
+    const int* read;         /* per block nread[b] positions */
+    const int* nrow;         /* [nmod] */
+    const int* row;          /* per block nrow[b] positions */
+    int sparse;
+    const int* state_blk;    /* [nx] (sparse only) */
+    const int* state_pos;    /* [nx] (sparse only) */
+} sd_modal;
 
 typedef struct {
     int ns;                  /* stages */
@@ -103,6 +135,7 @@ typedef struct {
     double blowup_y;         /* the same for the outputs */
     const double* p;         /* [SD_NP] parameter values: argument p of every generated call */
     const sd_inputs* inputs; /* external inputs (NULL: every input is 0) */
+    const sd_modal* modal;   /* modal blocks (NULL: none) */
 } sd_coeffs;
 
 typedef struct {
@@ -123,6 +156,14 @@ typedef struct {
     double N[SD_NS_MAX + 1][SD_NX];            /* stages, and the FSAL stage in row ns */
     double proj[SD_NS_MAX + 2][SD_RANK_MAX];  /* Wt^T N_j, and Wt^T x_n in row SD_PX (dominant split) */
     double est[SD_NX];                        /* local error estimate of the last step */
+    double z[SD_NX], znew[SD_NX], zs[SD_NX];  /* modal coordinates of x_n, x_{n+1} and the current stage */
+    double zeta[SD_NS_MAX + 1][SD_NX];        /* Q^T N_j of the modal blocks */
+    double lz[SD_NX];                         /* lam z of the current stage (S X = Q lam z) */
+    const double* zcur;                       /* the modal coordinates of the X that N is formed at */
+    int z_live;                               /* z holds Q^T x_n of the x passed to the step */
+    int materialise;                          /* the step leaves every state of x up to date */
+    int est_exact;                            /* modal blocks: the estimate per state (else the block's 2-norm on each) */
+    double fr[SD_NX];                         /* f_rows */
     double fsal[SD_NX], fnext[SD_NX];         /* f at (fsal_t, x, y), reused as stage 0; f at the step's end */
     double fsal_t;
     int fsal_ok;
@@ -187,7 +228,7 @@ int sd_track_init(sd_track* tr, int kind, int update_every, int rank, int iterat
 void sd_track_reset(sd_track* tr);
 long sd_track_size(void);
 /* sizeof(sd_coeffs), sizeof(sd_counts), sizeof(sd_fail), sizeof(sd_tableau), sizeof(sd_adapt),
- * sizeof(sd_adapt_stats), sizeof(sd_inputs) for which = 0..6. */
+ * sizeof(sd_adapt_stats), sizeof(sd_inputs), sizeof(sd_modal) for which = 0..7. */
 long sd_layout(int which);
 
 typedef void (*sd_progress)(long done, long total);
@@ -207,6 +248,14 @@ int sd_solve_outputs(const sd_model* m, const sd_coeffs* c, sd_work* w, double t
  * Returns SD_OK, or SD_FAIL_SPLIT if an S is not finite or the tableau is invalid. */
 int sd_block_coeffs(const sd_tableau* tab, double h, int nblk, const int* blk_size, const double* blk_S,
                     double* blk_E, double* blk_A, double* blk_B, double* blk_D, double* scratch);
+
+/* The diagonal coefficients of modal blocks: for each of the n eigenvalues lam (all blocks
+ * concatenated; block b of size m_b at offset o_b), entry e at h lam_k into
+ * coef[nentry o_b + e m_b + k] (sd_modal layout); nentry as in sd_modal (the error weights
+ * are written when it includes them). scratch: SD_TAB_NENTRY_EST(ns) + SD_PHI_COEFFS_WORK(1, nc, pmax)
+ * doubles. Returns SD_OK, or SD_FAIL_SPLIT if an eigenvalue is not finite. */
+int sd_modal_coeffs(const sd_tableau* tab, double h, int nmod, const int* size, const double* lam, int nentry,
+                    double* coef, double* scratch);
 
 /* The consistent outputs of a run's start: sd_solve_outputs with the Jacobian refreshed every
  * iteration (full Newton) from the y given, with c's tolerance and iteration limit; its own
@@ -253,9 +302,9 @@ typedef struct {
     int order;              /* q, the power of h in the estimate */
     const sd_tableau* tab;  /* the method's terms with error weights (coefficients for a new h) */
     int nslot;              /* coefficient cache slots, 1..SD_NSLOT_MAX */
-    long slot_size;         /* doubles per slot: SD_TAB_NENTRY_EST(ns) sum_b m_b^2 */
+    long slot_size;         /* doubles per slot: SD_TAB_NENTRY_EST(ns) (sum_b m_b^2 + modal states) */
     double* cache;          /* nslot * slot_size */
-    double* scratch;        /* SD_TAB_NENTRY_EST(ns) m_max^2 + SD_PHI_COEFFS_WORK(m_max, nc, pmax) + m_max^2 */
+    double* scratch;        /* SD_TAB_NENTRY_EST(ns) m_max^2 + SD_PHI_COEFFS_WORK(m_max, nc, pmax) + m_max^2 (m_max >= 1) */
 } sd_adapt;
 
 typedef struct {
@@ -274,6 +323,7 @@ typedef struct {
     long slot_used[SD_NSLOT_MAX], clock;
     int slot;
     sd_coeffs cc;
+    sd_modal mod;           /* cc.modal: the modal coefficients of the current slot */
     sd_work w;
 } sd_adapt_state;
 

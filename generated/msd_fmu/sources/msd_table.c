@@ -4,6 +4,8 @@
 static const int sd_phase0_idx[] = {0, 1};
 static const int sd_phase1_idx[] = {2};
 
+static const int sd_f_rows[] = {0};
+
 static const sd_phase sd_phases[] = {
     {0, 0, 2, sd_phase0_idx, msd_out0, 0, 0},
     {0, 0, 1, sd_phase1_idx, msd_out1, 0, 0},
@@ -31,4 +33,4 @@ const char* const sd_u_names[] = {
     "F"
 };
 
-const sd_model sd_the_model = {2, 3, 2, msd_f, msd_jacobians, sd_phases, sd_x_names, sd_y_names, 1, sd_u_names};
+const sd_model sd_the_model = {2, 3, 2, msd_f, 0, 0, sd_f_rows, msd_jacobians, sd_phases, sd_x_names, sd_y_names, 1, sd_u_names};

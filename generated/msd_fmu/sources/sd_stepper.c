@@ -224,6 +224,7 @@ long sd_layout(int which) {
         case 4: return (long)sizeof(sd_adapt);
         case 5: return (long)sizeof(sd_adapt_stats);
         case 6: return (long)sizeof(sd_inputs);
+        case 7: return (long)sizeof(sd_modal);
         default: return -1;
     }
 }
@@ -511,6 +512,149 @@ static int update_split(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_
     return split_coefficients(tr, h);
 }
 
+/* ------------------------------------------------------------------ modal blocks (sd_modal) */
+/* z = Q^T x_b, block by block (z indexed by the blocks' offsets in md->idx). */
+static void modal_project(const sd_modal* md, const double* x, double* z) {
+    const int* idx = md->idx;
+    const double* Q = md->Q;
+    long o = 0;
+    for (int b = 0; b < md->nmod; ++b) {
+        const int m = md->size[b];
+        double* restrict zb = z + o;
+        for (int k = 0; k < m; ++k) zb[k] = 0.0;
+        for (int r = 0; r < m; ++r) {
+            const double xr = x[idx[r]];
+            const double* restrict q = Q + (long)r * m;
+            for (int k = 0; k < m; ++k) zb[k] += q[k] * xr;
+        }
+        idx += m;
+        Q += (long)m * m;
+        o += m;
+    }
+}
+
+/* x_r = (Q z)_r on one block: at the positions pos[0..np-1], or everywhere (pos == NULL). */
+static void modal_expand(int m, const int* idx, const double* Q, const double* z, int np, const int* pos, double* x) {
+    const int n = pos ? np : m;
+    for (int a = 0; a < n; ++a) {
+        const int r = pos ? pos[a] : a;
+        const double* restrict q = Q + (long)r * m;
+        double acc = 0.0;
+        for (int k = 0; k < m; ++k) acc += q[k] * z[k];
+        x[idx[r]] = acc;
+    }
+}
+
+/* Row i of the scheme (as combine) on the modal blocks: the modal coordinates (stage i < ns:
+ * w->zs; i == ns: w->znew; the error row: w->zs as scratch), then the states: at the read
+ * positions for a stage, for the end of a step also the others when it is materialised; the
+ * error estimate per state (Q est_z, w->est_exact: adaptive runs) or the bound ||est_z||_2
+ * on every state of the block (fixed steps: O(m) instead of O(m^2)). */
+static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restrict out) {
+    const sd_modal* md = c->modal;
+    const int ns = c->ns;
+    const double h = c->h;
+    const int err = (i == ns + 1), last = (i == ns);
+    const int nj = err ? ns + 1 : last ? ns : i;
+    double* zt = last ? w->znew : w->zs;
+    const int* idx = md->idx;
+    const double* Q = md->Q;
+    const double* cb = md->coef;
+    const int* read = md->read;
+    long o = 0;
+    for (int b = 0; b < md->nmod; ++b) {
+        const int m = md->size[b];
+        double* restrict zb = zt + o;
+        if (err) {
+            for (int k = 0; k < m; ++k) zb[k] = 0.0;
+        } else {
+            const double* restrict e = cb + (long)SD_TAB_E(ns, i) * m;
+            for (int k = 0; k < m; ++k) zb[k] = e[k] * w->z[o + k];
+        }
+        for (int j = 0; j < nj; ++j) {
+            const int entry = err ? SD_TAB_D(ns, j) : last ? SD_TAB_B(ns, j) : SD_TAB_A(ns, i, j);
+            const double* restrict a = cb + (long)entry * m;
+            const double* restrict zj = w->zeta[j] + o;
+            for (int k = 0; k < m; ++k) zb[k] += h * a[k] * zj[k];
+        }
+        if (err && !w->est_exact) {
+            double s2 = 0.0;
+            for (int k = 0; k < m; ++k) s2 += zb[k] * zb[k];
+            const double bound = sqrt(s2);
+            for (int r = 0; r < m; ++r) out[idx[r]] = bound;
+        } else if (err || (last && w->materialise)) {
+            modal_expand(m, idx, Q, zb, 0, 0, out);
+        } else {
+            modal_expand(m, idx, Q, zb, md->nread[b], read, out);
+        }
+        read += md->nread[b];
+        idx += m;
+        Q += (long)m * m;
+        cb += (long)md->nentry * m;
+        o += m;
+    }
+}
+
+/* (S X)_r of modal state position r of a block: (Q lam z)_r, lam z in w->lz (at the block's offset). */
+static inline double modal_SX(int m, const double* Q, const double* lz, int r) {
+    const double* restrict q = Q + (long)r * m;
+    double acc = 0.0;
+    for (int k = 0; k < m; ++k) acc += q[k] * lz[k];
+    return acc;
+}
+
+/* w->lz = lam * w->zcur, every modal block. */
+static void modal_lambda_z(const sd_modal* md, sd_work* w) {
+    long n = 0;
+    for (int b = 0; b < md->nmod; ++b) n += md->size[b];
+    for (long k = 0; k < n; ++k) w->lz[k] = md->lam[k] * w->zcur[k];
+}
+
+/* N_i on the modal blocks (positions `row`: N_r = f_r - (Q lam z)_r; N is zero elsewhere in a
+ * sparse run and every position is a row otherwise), and zeta_i = Q^T N_i from those rows. */
+static void modal_derivative(const sd_modal* md, sd_work* w, int i) {
+    const int* idx = md->idx;
+    const double* Q = md->Q;
+    const int* row = md->row;
+    long o = 0;
+    for (int b = 0; b < md->nmod; ++b) {
+        const int m = md->size[b];
+        double* restrict zeta = w->zeta[i] + o;
+        for (int k = 0; k < m; ++k) zeta[k] = 0.0;
+        for (int a = 0; a < md->nrow[b]; ++a) {
+            const int r = row[a];
+            const double nr = w->fx[idx[r]] - modal_SX(m, Q, w->lz + o, r);
+            w->N[i][idx[r]] = nr;
+            const double* restrict q = Q + (long)r * m;
+            for (int k = 0; k < m; ++k) zeta[k] += q[k] * nr;
+        }
+        row += md->nrow[b];
+        idx += m;
+        Q += (long)m * m;
+        o += m;
+    }
+}
+
+int sd_modal_coeffs(const sd_tableau* tab, double h, int nmod, const int* size, const double* lam, int nentry,
+                    double* coef, double* scratch) {
+    const int ns = tab->ns;
+    double* ent = scratch;
+    double* work = ent + SD_TAB_NENTRY_EST(ns);
+    long o = 0;
+    for (int b = 0; b < nmod; ++b) {
+        const int m = size[b];
+        double* cb = coef + (long)nentry * o;
+        for (int k = 0; k < m; ++k) {
+            const double hl = h * lam[o + k];
+            if (!isfinite(hl) || sd_phi_coeffs_dense(tab, 1, &hl, ent, ent + ns + 1, ent + ns + 1 + ns * ns, work) != SD_PHI_OK)
+                return SD_FAIL_SPLIT;
+            for (int e = 0; e < nentry; ++e) cb[(long)e * m + k] = ent[e];
+        }
+        o += m;
+    }
+    return SD_OK;
+}
+
 /* ------------------------------------------------------------------ stage combinations */
 /* out[idx] = E xn + h sum_{j<nj} M_j N_j on one dense block (row-major mb x mb matrices);
  * E == NULL: no x_n term (the error estimate). */
@@ -544,7 +688,7 @@ static void project(const sd_track* tr, const double* v, double* p) {
  * All states are first combined with the scalar coefficients of the zero-S group
  * (contiguous, vectorisable); the dense blocks then overwrite their own states, and a
  * dominant split adds its rank-r correction V (D_E Wt^T x + h sum_j D_j Wt^T N_j). */
-static void combine(const sd_coeffs* c, const sd_track* tr, const sd_work* w, int i, double* restrict out) {
+static void combine(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i, double* restrict out) {
     const int ns = c->ns;
     const double h = c->h;
     const int err = (i == ns + 1), last = (i == ns);
@@ -576,6 +720,7 @@ static void combine(const sd_coeffs* c, const sd_track* tr, const sd_work* w, in
         idx += mb;
         off2 += mm;
     }
+    if (c->modal) combine_modal(c, w, i, out);
     if (tr && tr->kind == SD_SPLIT_DOMINANT) {
         const int r = tr->rank;
         const long rr = (long)r * r;
@@ -596,8 +741,47 @@ static void combine(const sd_coeffs* c, const sd_track* tr, const sd_work* w, in
 #undef ROW_ENTRY
 }
 
-/* N_i = f(t, X, Y) - S X (S: the constant blocks, the relinearised J, or V L Wt^T). */
-static void stage_derivative(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i) {
+/* (S X)_r of state r in a sparse run: zero group, dense block (its row of blk_S) or modal block. */
+static double row_SX(const sd_coeffs* c, const sd_work* w, int r) {
+    const sd_modal* md = c->modal;
+    const int kb = md->state_blk[r], pos = md->state_pos[r];
+    if (kb < 0) return 0.0;
+    if (kb < c->nblk) {
+        const int* idx = c->blk_idx;
+        const double* S = c->blk_S;
+        for (int b = 0; b < kb; ++b) {
+            idx += c->blk_size[b];
+            S += (long)c->blk_size[b] * c->blk_size[b];
+        }
+        const int mb = c->blk_size[kb];
+        double acc = 0.0;
+        for (int q = 0; q < mb; ++q) acc += S[pos * mb + q] * w->X[idx[q]];
+        return acc;
+    }
+    const int bm = kb - c->nblk;
+    const double* Q = md->Q;
+    long o = 0;
+    for (int b = 0; b < bm; ++b) {
+        Q += (long)md->size[b] * md->size[b];
+        o += md->size[b];
+    }
+    return modal_SX(md->size[bm], Q, w->lz + o, pos);
+}
+
+/* N_i = f(t, X, Y) - S X (S: the constant blocks and modal blocks, the relinearised J, or
+ * V L Wt^T). In a sparse run N is zero outside sd_model.rows. */
+static void stage_derivative(const sd_model* m, const sd_coeffs* c, const sd_track* tr, sd_work* w, int i) {
+    const sd_modal* md = c->modal;
+    if (md) modal_lambda_z(md, w);
+    if (md && md->sparse) {
+        for (int k = 0; k < SD_NX; ++k) w->N[i][k] = 0.0;
+        for (int q = 0; q < m->nrows; ++q) {
+            const int r = m->rows[q];
+            w->N[i][r] = w->fx[r] - row_SX(c, w, r);
+        }
+        modal_derivative(md, w, i);
+        return;
+    }
     for (int k = 0; k < SD_NX; ++k) w->N[i][k] = w->fx[k];
     if (tr && tr->kind == SD_SPLIT_RELINEARISED) {
         for (int r = 0; r < SD_NX; ++r) {
@@ -628,6 +812,19 @@ static void stage_derivative(const sd_coeffs* c, const sd_track* tr, sd_work* w,
         idx += mb;
         S += (long)mb * mb;
     }
+    if (md) modal_derivative(md, w, i);
+}
+
+/* f at (t, X, Y) into w->fx: the whole f, or in a sparse run its rows sd_model.rows (the others
+ * are not needed: N is zero there). */
+static void evaluate_f(const sd_model* m, const sd_coeffs* c, sd_work* w, double t, const double* x, const double* y,
+                       double* out) {
+    if (c->modal && c->modal->sparse) {
+        call(m->f_rows, c, w, t, x, y, w->fr, 0);
+        for (int q = 0; q < m->nrows; ++q) out[m->rows[q]] = w->fr[q];
+    } else {
+        call(m->f, c, w, t, x, y, out, 0);
+    }
 }
 
 /* Index of the largest |v_k| (NaN counts as infinite; the first of equals, like argmax). */
@@ -642,14 +839,32 @@ static int worst_index(int n, const double* v, double* vmax) {
     return worst;
 }
 
+/* The largest |z_k| of the modal coordinates (a bound on the states of the modal blocks:
+ * |x_r| <= ||z||_2 <= sqrt(m) max |z_k|); *block: the first state of the block it is in. */
+static double modal_max(const sd_modal* md, const double* z, int* state) {
+    double zmax = 0.0;
+    long o = 0;
+    for (int b = 0; b < md->nmod; ++b) {
+        for (int k = 0; k < md->size[b]; ++k) {
+            const double a = isfinite(z[o + k]) ? fabs(z[o + k]) : INFINITY;
+            if (a > zmax) { zmax = a; *state = md->idx[o]; }
+        }
+        o += md->size[b];
+    }
+    return zmax;
+}
+
 /* One step of size c->h from (t, x, y) to (t + h, x, y) in place. With `estimate`, also the
  * FSAL stage f(t_next, x_{n+1}, y_{n+1}) (into w->fnext; t_next is the time the next step
  * starts at, t + h up to rounding) and the local error estimate (into w->est). Stage 0
- * reuses w->fsal when it was computed at exactly this time (the caller sets w->fsal_ok). */
+ * reuses w->fsal when it was computed at exactly this time (the caller sets w->fsal_ok).
+ * Modal blocks: z = Q^T x_n is formed unless w->z_live; the states of x that no model
+ * function reads are left as they were unless w->materialise. */
 static int step_core(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, double t_next,
                      double* x, double* y, int estimate, long step, sd_counts* cnt, sd_fail* fail) {
     const int ns = c->ns;
     const double h = c->h;
+    const sd_modal* md = c->modal;
     if (tr && tr->kind != SD_SPLIT_CONSTANT) {
         int bad = tr->since % tr->update_every == 0 ? update_split(m, c, tr, w, h, t, x, y)
                   : tr->h_coef != h              ? split_coefficients(tr, h) : 0;
@@ -658,28 +873,39 @@ static int step_core(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_wor
     }
     memcpy(w->xn, x, sizeof(double) * SD_NX);
     memcpy(w->Y, y, sizeof(double) * (SD_NY ? SD_NY : 1));
+    if (md) {
+        if (!w->z_live) modal_project(md, x, w->z);
+        w->zcur = w->z;
+    }
     if (tr && tr->kind == SD_SPLIT_DOMINANT) project(tr, w->xn, w->proj[SD_PX]);
     for (int i = 0; i < ns; ++i) {
         const double ti = t + c->c[i] * h;
         if (i == 0 && c->c[0] == 0.0) {
             memcpy(w->X, w->xn, sizeof(double) * SD_NX);
+            if (md) w->zcur = w->z;
             if (w->fsal_ok && w->fsal_t == ti) {
                 memcpy(w->fx, w->fsal, sizeof(double) * SD_NX);
-                stage_derivative(c, tr, w, i);
+                stage_derivative(m, c, tr, w, i);
                 continue;
             }
         } else {
             combine(c, tr, w, i, w->X);
+            if (md) w->zcur = w->zs;
             int rc = sd_solve_outputs(m, c, w, ti, w->X, w->Y, 0, step, cnt, fail);
             if (rc) return rc;
         }
-        call(m->f, c, w, ti, w->X, w->Y, w->fx, 0);
+        evaluate_f(m, c, w, ti, w->X, w->Y, w->fx);
         cnt->f++;
-        stage_derivative(c, tr, w, i);
+        stage_derivative(m, c, tr, w, i);
     }
     combine(c, tr, w, ns, x);
     double xmax, ymax;
     int worst = worst_index(SD_NX, x, &xmax);
+    if (md) {
+        int state = 0;
+        const double zmax = modal_max(md, w->znew, &state);
+        if (!(zmax <= c->blowup)) return fail_at(fail, SD_FAIL_DIVERGED, step, t + h, 0, state, zmax);
+    }
     if (!(xmax <= c->blowup)) return fail_at(fail, SD_FAIL_DIVERGED, step, t + h, 0, worst, x[worst]);
     memcpy(y, w->Y, sizeof(double) * (SD_NY ? SD_NY : 1));
     int rc = sd_solve_outputs(m, c, w, t + h, x, y, 0, step, cnt, fail);
@@ -688,11 +914,18 @@ static int step_core(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_wor
     if (!(ymax <= c->blowup_y)) return fail_at(fail, SD_FAIL_DIVERGED, step, t + h, 1, yworst, y[yworst]);
     if (estimate) {
         memcpy(w->X, x, sizeof(double) * SD_NX);
-        call(m->f, c, w, t_next, x, y, w->fnext, 0);
+        evaluate_f(m, c, w, t_next, x, y, w->fnext);
         cnt->f++;
         memcpy(w->fx, w->fnext, sizeof(double) * SD_NX);
-        stage_derivative(c, tr, w, ns);
+        if (md) w->zcur = w->znew;
+        stage_derivative(m, c, tr, w, ns);
         combine(c, tr, w, ns + 1, w->est);
+    }
+    if (md) {
+        long n = 0;
+        for (int b = 0; b < md->nmod; ++b) n += md->size[b];
+        memcpy(w->z, w->znew, sizeof(double) * n);
+        w->z_live = 1;
     }
     return SD_OK;
 }
@@ -700,6 +933,8 @@ static int step_core(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_wor
 int sd_step(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, double t, double* x, double* y,
             long step, sd_counts* cnt, sd_fail* fail) {
     w->fsal_ok = 0;
+    w->z_live = 0;
+    w->materialise = 1;
     return step_core(m, c, tr, w, t, t + c->h, x, y, 0, step, cnt, fail);
 }
 
@@ -729,6 +964,8 @@ int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const
            sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max) {
     sd_work w;
     w.fsal_ok = 0;
+    w.z_live = 0;
+    w.est_exact = 0;
     const int estimate = est_sum && est_max && c->dz;
     w.cursor = 0;
     sd_track_reset(tr);
@@ -741,13 +978,15 @@ int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const
     for (long n = 0; n < nsteps; ++n) {
         const double t = t0 + (double)n * c->h;
         const double t_next = t0 + (double)(n + 1) * c->h;
+        const int stored = (n + 1) % every == 0 || n + 1 == nsteps;
+        w.materialise = stored;
         int rc = step_core(m, c, tr, &w, t, t_next, x, y, estimate, n + 1, cnt, fail);
         if (rc) return rc;
         if (estimate) {
             keep_fsal(&w, t_next);
             accumulate(&w, est_sum, est_max);
         }
-        if ((n + 1) % every == 0 || n + 1 == nsteps) store(slot++, t_next, x, y, t_out, x_out, y_out);
+        if (stored) store(slot++, t_next, x, y, t_out, x_out, y_out);
         if (progress && (n + 1) % report == 0) progress(n + 1, nsteps);
     }
     return SD_OK;
@@ -787,40 +1026,45 @@ int sd_block_coeffs(const sd_tableau* tab, double h, int nblk, const int* blk_si
 }
 
 /* Point st->cc at the block coefficients for the step h: a cached slot, or a new one
- * (least recently used) computed by sd_block_coeffs. */
+ * (least recently used) computed by sd_block_coeffs and sd_modal_coeffs. A slot holds the
+ * dense blocks' entries (E, A, B, D) and then the modal blocks' diagonal entries. */
 static int coefficients_for(const sd_coeffs* c, const sd_adapt* a, sd_adapt_state* st, double h, sd_adapt_stats* stats) {
     sd_coeffs* cc = &st->cc;
+    const sd_modal* md = c->modal;
     cc->h = h;
-    if (c->nblk == 0) return 0;
+    if (c->nblk == 0 && !md) return 0;
+    const int ns = c->ns;
+    long sum_mm = 0;
+    for (int b = 0; b < c->nblk; ++b) sum_mm += (long)c->blk_size[b] * c->blk_size[b];
     int slot = -1;
     for (int k = 0; k < a->nslot; ++k)
         if (st->slot_used[k] && st->slot_h[k] == h) { slot = k; break; }
+    double* E;
     if (slot < 0) {
         slot = 0;
         for (int k = 1; k < a->nslot; ++k)
             if (st->slot_used[k] < st->slot_used[slot]) slot = k;
-        const int ns = c->ns;
-        long sum_mm = 0;
-        for (int b = 0; b < c->nblk; ++b) sum_mm += (long)c->blk_size[b] * c->blk_size[b];
-        double* E = a->cache + slot * a->slot_size;
+        E = a->cache + slot * a->slot_size;
         double* A = E + (ns + 1) * sum_mm;
         double* B = A + (long)ns * ns * sum_mm;
         double* D = B + ns * sum_mm;
         if (sd_block_coeffs(a->tab, h, c->nblk, c->blk_size, c->blk_S, E, A, B, D, a->scratch)) return 1;
+        if (md && sd_modal_coeffs(a->tab, h, md->nmod, md->size, md->lam, md->nentry,
+                                  E + SD_TAB_NENTRY_EST(ns) * sum_mm, a->scratch)) return 1;
         st->slot_h[slot] = h;
         stats->coeff_sets++;
     }
     st->slot_used[slot] = ++st->clock;
     st->slot = slot;
-    {
-        const int ns = c->ns;
-        long sum_mm = 0;
-        for (int b = 0; b < c->nblk; ++b) sum_mm += (long)c->blk_size[b] * c->blk_size[b];
-        double* E = a->cache + slot * a->slot_size;
-        cc->blk_E = E;
-        cc->blk_A = E + (ns + 1) * sum_mm;
-        cc->blk_B = cc->blk_A + (long)ns * ns * sum_mm;
-        cc->blk_D = cc->blk_B + ns * sum_mm;
+    E = a->cache + slot * a->slot_size;
+    cc->blk_E = E;
+    cc->blk_A = E + (ns + 1) * sum_mm;
+    cc->blk_B = cc->blk_A + (long)ns * ns * sum_mm;
+    cc->blk_D = cc->blk_B + ns * sum_mm;
+    if (md) {
+        st->mod = *md;
+        st->mod.coef = E + SD_TAB_NENTRY_EST(ns) * sum_mm;
+        cc->modal = &st->mod;
     }
     return 0;
 }
@@ -882,6 +1126,9 @@ int sd_run_adaptive(const sd_model* m, const sd_coeffs* c, sd_track* tr, const s
         memcpy(st->xt, st->x, sizeof(double) * SD_NX);
         memcpy(st->yt, st->y, sizeof(double) * (SD_NY ? SD_NY : 1));
         const double t_next = hits ? target : t + h;
+        w->z_live = 0;
+        w->materialise = 1;
+        w->est_exact = 1;
         int rc = step_core(m, &st->cc, tr, w, t, t_next, st->xt, st->yt, 1, stats->accepted + 1, cnt, fail);
         if (rc == SD_FAIL_NEWTON || rc == SD_FAIL_DIVERGED) {
             /* Not converged or blown up in a trial step: retry with a quarter of the step. */

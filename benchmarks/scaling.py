@@ -1,18 +1,20 @@
 """Cost growth of issue 6: setup and per-step cost of heerk4 (compiled) against the model size n.
 
 Model: models/heat.py (a discretised 1-D heat equation, ``n`` states, coupled through an
-algebraic loop to a 1-state heater), sizes n = 20 ... 400.  For each n:
+algebraic loop to a 1-state heater), sizes n = 25 ... 1600.  For each n:
 
 * setup, each phase timed on its own: symbolic build (``load``), split (``structural``,
-  falling back to ``declared``), phi-functions (the method's coefficients for h S),
-  code generation (C sources), compilation (a fresh build directory, so it really
-  compiles), and the whole ``make_plan``;
-* heerk4 compiled: time per step (``stats.wall_s / steps``, median of repeats) and the
-  RMS error against a tight reference;
-* CasADi IDAS on the DAE form (JIT-compiled functions, as in work_precision.py): the
-  loosest tolerance of a ladder whose error is at most symdae's ("matched accuracy"),
-  and its integrator-call time per unit of simulated time; symdae's integration time per
-  unit simulated time beside it.
+  falling back to ``declared``), code generation (C sources), compilation (a fresh build
+  directory, so it really compiles), ``make_plan``, and the compiled backend's
+  phi-functions (``segment_coefficients``: for the rod's symmetric Laplacian the modal
+  block's eigen-decomposition and diagonal coefficients, symdae.runtime.modal);
+* heerk4 compiled: time per step (``stats.wall_s / steps``, median of repeats) with every
+  step stored and with every 10th, and the RMS error against a tight reference;
+* CasADi IDAS on the DAE form (JIT-compiled functions, as in work_precision.py, direct
+  Newton), tuned: rtol ladders for atol = 0.1 rtol and 1e-3 rtol, with the sparse CSparse
+  and the dense LAPACK LU; the fastest setting whose error is at most symdae's ("matched
+  accuracy") counts, with its integrator-call time per unit of simulated time; symdae's
+  integration time per unit simulated time beside it.
 The growth exponents ``p`` of ``time ~ n^p`` are fitted (least squares in log-log) over
 the sizes measured.
 
@@ -77,16 +79,24 @@ from symdae.codegen.build import build_library, generate
 from symdae.errors import SymdaeError
 from symdae.methods import get_method
 from symdae.model.loader import load
+from symdae.runtime.compiled import load_library, segment_coefficients
+from symdae.runtime.modal import phi_methods
 from symdae.runtime.plan import RunOptions, make_plan
 from symdae.simulate import simulate
 
 HEAT = common.MODELS / "heat.py"
-SIZES_FULL = (20, 50, 100, 200, 400)
+SIZES_FULL = (25, 50, 100, 200, 400, 800, 1600)
 SIZES_QUICK = (20, 50)
 T_SIM = 10.0
 H = 0.1
 DT = 0.1
+#: the coarse output grid of the second cost column (every COARSE-th step stored)
+COARSE = 10
 TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+HEAT_RATIOS = (1e-1, 1e-3)
+HEAT_SOLVERS = ("csparse", "lapacklu")
+#: a peer call slower than this ends its ladder (the dense LU at n = 1600)
+HEAT_TIME_CAP = 20.0
 
 
 def heat_system(n: int) -> Any:
@@ -99,10 +109,25 @@ def split_name() -> str:
     return "structural" if "structural" in STRATEGIES else "declared"
 
 
-def idas(system: Any, tgrid: np.ndarray, tol: float, jit: bool = True) -> tuple[Any, dict[str, Any]]:
+def idas(system: Any, tgrid: np.ndarray, tol: float, jit: bool = True, ratio: float = 1e-2,
+         solver: str = "csparse") -> tuple[Any, dict[str, Any]]:
+    """CasADi IDAS on the DAE form (x, z = y, alg = g - z), rtol ``tol``, atol ``ratio tol``, direct Newton."""
     dae = {"x": system.x_sym, "z": system.y_sym, "t": system.t_sym, "ode": system.numeric(system.f_sym), "alg": system.numeric(system.g_sym) - system.y_sym}
-    opts = {"reltol": tol, "abstol": 1e-2 * tol, "max_num_steps": 10**7, **(common.JIT_OPTIONS if jit else {})}
+    opts = {"reltol": tol, "abstol": ratio * tol, "max_num_steps": 10**7, "linear_solver": solver, "newton_scheme": "direct",
+            **(common.JIT_OPTIONS if jit else {})}
     return ca.integrator("sc_idas", "idas", dae, 0.0, tgrid, opts), {"x0": system.x0, "z0": newton_outputs(system, 0.0, system.x0)}
+
+
+def _symdae_runs(s: Any, m: Any, sp: Any, every: int, repeats: int) -> tuple[Any, float, float]:
+    """(last solution, median integration time, median whole call) of ``repeats`` runs."""
+    walls, totals, sol = [], [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sol = simulate(s, m, H, T_SIM, split=sp, every=every)
+        totals.append(time.perf_counter() - t0)
+        walls.append(sol.stats.wall_s)
+    assert sol is not None
+    return sol, common.median(walls), common.median(totals)
 
 
 def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any]:
@@ -117,9 +142,7 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     sp = make_split(s, split_name())
     r["split_s"] = time.perf_counter() - t0
     r["split"] = sp.name
-    t0 = time.perf_counter()
-    m.coefficients(H * sp.S)
-    r["phi_s"] = time.perf_counter() - t0
+    r["phi_methods"] = [b.to_dict() for b in phi_methods(s, sp)]
     st = output_structure(s)
     t0 = time.perf_counter()
     generate(s, st)
@@ -130,41 +153,48 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     r["compile_s"] = max(0.0, r["build_s"] - r["codegen_s"])
     r["build_reused"] = b.reused
     t0 = time.perf_counter()
-    make_plan(s, make_split(s, sp) if isinstance(sp, str) else sp, RunOptions(m, H, T_SIM))
+    plan = make_plan(s, sp, RunOptions(m, H, T_SIM))
     r["plan_s"] = time.perf_counter() - t0
+    # the compiled backend's phi-functions: the eigen-decomposition of a modal block and the
+    # diagonal coefficients (or the dense blocks' matrices), as each run computes them
+    t0 = time.perf_counter()
+    segment_coefficients(load_library(b.library), plan, plan.segments[0])
+    r["phi_s"] = time.perf_counter() - t0
     # reference
     tg = np.arange(int(round(T_SIM / DT)) + 1) * DT
     F, args = idas(s, tg, 1e-12, jit=False)
     X_ref = np.array(F(**args)["xf"]).T
-    # symdae
-    walls, totals, sol = [], [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sol = simulate(s, m, H, T_SIM, split=sp, every=max(1, round(DT / H)))
-        totals.append(time.perf_counter() - t0)
-        walls.append(sol.stats.wall_s)
-    assert sol is not None
+    # symdae: every step stored (the grid DT = H), and every COARSE-th step
+    sol, r["wall_s"], r["total_s"] = _symdae_runs(s, m, sp, max(1, round(DT / H)), repeats)
+    _, wall_coarse, _ = _symdae_runs(s, m, sp, COARSE, repeats)
     r["steps"] = sol.stats.steps
-    r["wall_s"] = common.median(walls)
-    r["total_s"] = common.median(totals)
     r["per_step_s"] = r["wall_s"] / sol.stats.steps
+    r["per_step_coarse_s"] = wall_coarse / sol.stats.steps
     r["symdae_per_unit_time_s"] = r["wall_s"] / T_SIM
     r.update(common.rms_errors(sol.x, X_ref).as_dict())
-    # IDAS at matched accuracy
+    # IDAS at matched accuracy: for each linear solver and atol ratio an rtol ladder, stopped at
+    # the first setting reaching symdae's error; the fastest such setting counts
     r["idas"] = None
     ladder = []
-    for tol in out_tols:
-        t0 = time.perf_counter()
-        F, args = idas(s, tg, tol)
-        setup = time.perf_counter() - t0
-        tm, _, res = common.median_time(lambda F=F, args=args: F(**args), repeats, budget=5.0)
-        err = common.rms_errors(np.array(res["xf"]).T, X_ref)
-        stt = F.stats()
-        e = {"rtol": tol, "time_s": tm, "setup_s": setup, "rel_rms": err.thesis, "rel_rms_stacked": err.stacked, "steps": int(stt.get("nsteps", 0))}
-        ladder.append(e)
-        if err.thesis <= r["rel_rms"]:
-            r["idas"] = {**e, "per_unit_time_s": tm / T_SIM}
-            break
+    for solver in HEAT_SOLVERS:
+        for ratio in HEAT_RATIOS:
+            for tol in out_tols:
+                t0 = time.perf_counter()
+                F, args = idas(s, tg, tol, ratio=ratio, solver=solver)
+                setup = time.perf_counter() - t0
+                tm, _, res = common.median_time(lambda F=F, args=args: F(**args), repeats, budget=5.0)
+                err = common.rms_errors(np.array(res["xf"]).T, X_ref)
+                stt = F.stats()
+                e = {"solver": solver, "rtol": tol, "atol_ratio": ratio, "time_s": tm, "setup_s": setup, "rel_rms": err.thesis,
+                     "rel_rms_stacked": err.stacked, "steps": int(stt.get("nsteps", 0))}
+                ladder.append(e)
+                log(f"    idas {solver} rtol {tol:g} atol {ratio:g} rtol: {tm:.3g} s, rel RMS {err.thesis:.2e}")
+                if err.thesis <= r["rel_rms"]:
+                    if r["idas"] is None or tm < r["idas"]["time_s"]:
+                        r["idas"] = {**e, "per_unit_time_s": tm / T_SIM}
+                    break
+                if tm > HEAT_TIME_CAP:
+                    break
     r["idas_ladder"] = ladder
     return r
 
@@ -428,13 +458,20 @@ def run_heat(args: argparse.Namespace) -> int:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     ns = [r["n"] for r in rows]
-    keys = ("symbolic_s", "split_s", "phi_s", "codegen_s", "compile_s", "per_step_s", "symdae_per_unit_time_s")
+    keys = ("symbolic_s", "split_s", "phi_s", "codegen_s", "compile_s", "per_step_s", "per_step_coarse_s", "symdae_per_unit_time_s")
     expo = {k: fit_exponent(ns, [r[k] for r in rows]) for k in keys}
     expo["idas_per_unit_time_s"] = fit_exponent(ns, [r["idas"]["per_unit_time_s"] if r["idas"] else math.nan for r in rows])
+    def peer(r: dict[str, Any]) -> str:
+        p = r["idas"]
+        return f"{p['solver']}, rtol {fmt(p['rtol'])}, atol {fmt(p['atol_ratio'])} rtol" if p else "not matched"
+
     table = markdown_table(
-        ["n", "symbolic [s]", "split [s]", "phi-fns [s]", "codegen [s]", "compile [s]", "per step [us]", "symdae rel RMS (mean of states)", "symdae [s / unit t]", "IDAS rtol", "IDAS rel RMS (mean of states)", "IDAS [s / unit t]", "IDAS / symdae"],
-        [[r["n"], r["symbolic_s"], r["split_s"], r["phi_s"], r["codegen_s"], r["compile_s"], r["per_step_s"] * 1e6, r["rel_rms"], r["symdae_per_unit_time_s"],
-          fmt(r["idas"]["rtol"]) if r["idas"] else "not matched", r["idas"] and r["idas"]["rel_rms"], r["idas"] and r["idas"]["per_unit_time_s"],
+        ["n", "phi method", "symbolic [s]", "split [s]", "phi-fns [s]", "codegen [s]", "compile [s]", "per step [us]",
+         f"per step, every {COARSE}th stored [us]", "symdae rel RMS (mean of states)", "symdae [s / unit t]", "fastest IDAS",
+         "IDAS rel RMS (mean of states)", "IDAS [s / unit t]", "IDAS / symdae"],
+        [[r["n"], max(r["phi_methods"], key=lambda b: b["states"])["kind"], r["symbolic_s"], r["split_s"], r["phi_s"], r["codegen_s"],
+          r["compile_s"], r["per_step_s"] * 1e6, r["per_step_coarse_s"] * 1e6, r["rel_rms"], r["symdae_per_unit_time_s"], peer(r),
+          r["idas"] and r["idas"]["rel_rms"], r["idas"] and r["idas"]["per_unit_time_s"],
           (r["idas"]["per_unit_time_s"] / r["symdae_per_unit_time_s"]) if r["idas"] else None] for r in rows],
     )
     etable = markdown_table(["quantity", "growth exponent p (time ~ n^p)"], [[k, fmt(v)] for k, v in expo.items()])
@@ -442,8 +479,11 @@ def run_heat(args: argparse.Namespace) -> int:
         f"# Cost growth: heerk4 compiled on models/heat.py (split {rows[0]['split'] if rows else '?'}, h = {H}, T = {T_SIM})\n\n"
         f"Machine: {common.machine_line()}\n\nCommand: `python benchmarks/scaling.py{' --quick' if args.quick else ''}`\n\n"
         + table + "\n\n" + etable + "\n\n"
-        "symdae time = stats.wall_s (integration only); IDAS time = the integrator call (JIT construction excluded), "
-        "at the loosest tolerance of the ladder whose rel RMS (mean of states) is at most symdae's. Reference: IDAS reltol 1e-12.\n"
+        f"symdae time = stats.wall_s (integration only, every step stored: the grid t = 0, {DT:g}, ..; the second per-step "
+        f"column stores every {COARSE}th step); IDAS time = the integrator call (JIT construction excluded) on the grid of every "
+        f"step, the fastest over linear solvers {', '.join(HEAT_SOLVERS)} and atol = {', '.join(fmt(q) for q in HEAT_RATIOS)} rtol "
+        "of the settings whose rel RMS (mean of states) is at most symdae's (each rtol ladder stops at its first such setting). "
+        f"Reference: IDAS reltol 1e-12. Load average {load_start} at the start, {common.load_average()} at the end.\n"
     )
     print("\n" + md)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -47,6 +47,7 @@ from symdae.analysis.prediction import DEFAULT_HORIZON, forcing_resolution, pred
 from symdae.analysis.results import Analysis, Candidate
 from symdae.analysis.sampling import DEFAULT_PRELIMINARY, DEFAULT_SAMPLES, sample_jacobians
 from symdae.codegen.build import default_root
+from symdae.codegen.functions import TRACK_NX_MAX
 from symdae.errors import SplitError
 from symdae.fileio import atomic_output
 from symdae.methods import Method, get_method
@@ -64,7 +65,9 @@ DEFAULT_STEP = 1e-3
 #: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached choice's format (bumped when the policy changes).
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+#: The state-following strategies (candidates only up to ``TRACK_NX_MAX`` states).
+TRACKING = ("relinearised", "dominant")
 
 
 def _block_diagonal(system: System, S: np.ndarray) -> bool:
@@ -156,6 +159,11 @@ def analyze(
     unknown = [n for n in names if n not in CANDIDATES]
     if unknown:
         raise SplitError(f"unknown candidate split(s) {', '.join(unknown)} (choose from: {', '.join(CANDIDATES)})")
+    if candidates is None and system.n_x > TRACK_NX_MAX:
+        # The compiled stepper runs the state-following splits only up to TRACK_NX_MAX states.
+        names = tuple(n for n in names if n not in TRACKING)
+        log.info("%s has %d states (> %d): the state-following splits %s are not candidates", system.name, system.n_x,
+                 TRACK_NX_MAX, ", ".join(TRACKING))
     if stiff_param is not None:
         jacobian_parameter_derivative(system, stiff_param)  # validates the name
     times, Js = sample_jacobians(system, samples, preliminary, backend)

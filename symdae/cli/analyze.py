@@ -10,6 +10,7 @@ from symdae.analysis.plots import plot_analysis
 from symdae.analysis.prediction import ACCURACY_TARGET, H_MAX_KIND
 from symdae.cli.common import add_model_args, load_model, positive_float, positive_int
 from symdae.fileio import check_output_dir
+from symdae.runtime.modal import phi_methods
 
 
 def _fmt_h(h: float, capped: bool) -> str:
@@ -26,8 +27,10 @@ def run(args: argparse.Namespace) -> int:
     written = []
     if args.plot:
         written = [str(p) for p in plot_analysis(system, rep, args.plot)]
+    phi = phi_methods(system, rep.chosen_candidate.split)
     if args.json:
         out = rep.to_dict()
+        out["phi_functions"] = [b.to_dict() for b in phi]
         if written:
             out["plots"] = written
         print(json.dumps(out, indent=2))
@@ -55,6 +58,9 @@ def run(args: argparse.Namespace) -> int:
           f"{_fmt_h(rep.chosen_candidate.h_accuracy, rep.chosen_candidate.h_accuracy_capped)}")
     for c in rep.candidates:
         print(f"    {c.name}: {c.split.reason}")
+    print(f"  phi-functions of {rep.chosen} in the compiled stepper:")
+    for b in phi:
+        print(f"    {b.states:>6} state(s): {b.kind}: {b.detail}")
     for w in rep.warnings:
         print(f"  warning: {w}")
     for p in written:

@@ -53,7 +53,7 @@ from symdae.runtime.layout import (
     zero_group_coefficients,
 )
 from symdae.runtime.limits import MAX_STORED_BYTES
-from symdae.runtime.modal import modal_blocks, split_blocks
+from symdae.runtime.modal import modal_blocks, modal_states, split_blocks
 from symdae.runtime.plan import LATTICE, Plan, RawResult, Segment, blowup_limit, solver_error
 from symdae.structure import INIT_NEWTON_MAX_ITER, INIT_NEWTON_TOL, newton_outputs
 
@@ -69,11 +69,12 @@ _L = C.POINTER(C.c_long)
 
 
 @lru_cache(maxsize=32)
-def _load(library: Path) -> C.CDLL:
+def load_library(library: Path) -> C.CDLL:
+    """The compiled model library at ``library``, its C functions typed and its struct layout checked (cached)."""
     lib = C.CDLL(str(library))
     lib.sd_run.restype = C.c_int
     lib.sd_run.argtypes = [C.c_void_p, C.POINTER(Coeffs), C.c_void_p, C.c_double, D, D, C.c_long, C.c_long, D, D, D,
-                           C.POINTER(Counts), C.POINTER(Fail), _PROGRESS, D, D]
+                           C.POINTER(Counts), C.POINTER(Fail), _PROGRESS, D, D, D]
     lib.sd_run_adaptive.restype = C.c_int
     lib.sd_run_adaptive.argtypes = [C.c_void_p, C.POINTER(Coeffs), C.c_void_p, C.POINTER(Adapt), C.c_void_p,
                                     C.c_double, D, D, C.c_long, D, D, D, _L, C.c_long, D, D, _L, D, D,
@@ -217,14 +218,15 @@ def run(plan: Plan, progress: Callable[[int, int], None] | None, build: Build) -
     """
     if plan.method.stage_count > 8:
         raise SolverError(f"method {plan.method.name} has {plan.method.stage_count} stages; the C stepper supports at most 8")
-    lib = _load(build.library)
+    lib = load_library(build.library)
     if plan.tolerance is not None:
         return _run_adaptive(lib, plan, progress)
     model = C.c_void_p.in_dll(lib, "sd_the_model")
     sys_ = plan.system
     ny = max(sys_.n_y, 1)
     inputs = InputsStruct(plan.inputs)
-    structs = [_coeff_struct(segment_coefficients(lib, plan, seg), plan, inputs) for seg in plan.segments]
+    datas = [segment_coefficients(lib, plan, seg) for seg in plan.segments]
+    structs = [_coeff_struct(data, plan, inputs) for data in datas]
     x = np.ascontiguousarray(plan.x0, dtype=float)
     y = _initial_outputs(lib, model, structs[0][0], plan, x)
     for coeffs, _ in structs[1:]:
@@ -235,15 +237,18 @@ def run(plan: Plan, progress: Callable[[int, int], None] | None, build: Build) -
     total = plan.n_steps
     steps, xs, ys = [np.array([0])], [x[None, :]], [y[None, :]]
     wall, first, t_start = 0.0, 0, plan.t0
-    for seg, (coeffs, _keep) in zip(plan.segments, structs, strict=True):
+    for seg, data, (coeffs, _keep) in zip(plan.segments, datas, structs, strict=True):
         local = np.arange(plan.every, seg.n_steps + 1, plan.every)
         rows = len(local) + 1 + (local.size == 0 or local[-1] != seg.n_steps)
         t_out, x_out, y_out = np.empty(rows), np.empty((rows, sys_.n_x)), np.empty((rows, ny))
+        z_out = np.empty((rows, data.modal.n_states)) if data.modal is not None else None
         cb = _PROGRESS(lambda done, _n, off=first: progress(off + done, total)) if progress is not None else _PROGRESS()
         start = time.perf_counter()
         rc = lib.sd_run(C.addressof(model), C.byref(coeffs), track.pointer, t_start, dptr(x), dptr(y),
                         seg.n_steps, plan.every, dptr(t_out), dptr(x_out), dptr(y_out), C.byref(counts), C.byref(fail), cb,
-                        dptr(est_sum), dptr(est_max))
+                        dptr(est_sum), dptr(est_max), dptr(z_out) if z_out is not None else None)
+        if rc == 0 and z_out is not None:
+            modal_states(data.modal, z_out[1:], x_out[1:])
         wall += time.perf_counter() - start
         if rc != 0:
             fail.step += first

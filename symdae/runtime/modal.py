@@ -26,12 +26,14 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from symdae.codegen.functions import MODAL_MIN, has_row_function
 from symdae.model.system import System
+from symdae.splits.types import Split, SplitKind
 
 log = logging.getLogger(__name__)
 
@@ -123,6 +125,7 @@ def sparse_coupling(system: System, S: np.ndarray) -> bool:
 def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], modal: Sequence[np.ndarray]) -> ModalBlocks:
     """The ``sd_modal`` data of the ``modal`` blocks of ``S`` (``dense``: the other nonzero blocks, in ``sd_coeffs`` order)."""
     n = system.n_x
+    _blas()  # found once per process, at set-up rather than in the first run's timed integration
     sparse = sparse_coupling(system, S)
     eq = system.equations
     read_set, row_set = set(eq.read_states), set(eq.coupled_rows)
@@ -160,3 +163,69 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
         nread=i32(nread), read=i32(reads), nrow=i32(nrow), row=i32(rows),
         sparse=sparse, state_blk=state_blk, state_pos=state_pos,
     )
+
+
+@dataclass(frozen=True)
+class BlockMethod:
+    """How the compiled stepper evaluates the phi-functions of one diagonal block of ``S``."""
+
+    states: int
+    kind: str
+    detail: str
+
+    def to_dict(self) -> dict[str, object]:
+        return {"states": self.states, "kind": self.kind, "detail": self.detail}
+
+
+@cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def modal_states(mod: ModalBlocks, z: np.ndarray, x: np.ndarray) -> None:
+    """``x[:, block] = z_block Q^T`` for stored rows of modal coordinates ``z`` (rows x
+    :attr:`ModalBlocks.n_states`, as ``sd_run`` stores them): one matrix product per block
+    (BLAS level 3, some 20x the speed of the stepper's per-step product), on one thread like
+    the stepper (a multithreaded BLAS on a loaded machine was measured 40x slower: 36 ms
+    instead of 0.9 ms for 101 rows of 400 states)."""
+    o = q = 0
+    with _blas().limit(limits=1, user_api="blas"):
+        for m, idx in zip(mod.size.tolist(), np.split(mod.idx, np.cumsum(mod.size)[:-1]), strict=True):
+            Q = mod.Q[q:q + m * m].reshape(m, m)
+            x[:, idx] = z[:, o:o + m] @ Q.T
+            o, q = o + m, q + m * m
+
+
+def phi_methods(system: System, split: Split) -> tuple[BlockMethod, ...]:
+    """The phi-function evaluation of every block of a split, as the compiled stepper chooses it
+    from the split's structure (reported by ``symdae analyze``)."""
+    n = system.n_x
+    if split.tracking is not None:
+        tr = split.tracking
+        if tr.kind == SplitKind.DOMINANT:
+            return (BlockMethod(n, "low rank", f"rank-{tr.rank} cores of the dominant part, every {tr.update_every} step(s)"),)
+        return (BlockMethod(n, "dense", f"{n} x {n} matrices by scaling and squaring, every {tr.update_every} step(s)"),)
+    S = split.constant_S
+    dense, modal = split_blocks(S, split.blocks())
+    out = []
+    zero = [b for b in dense if not np.any(S[np.ix_(b, b)])]
+    if zero:
+        out.append(BlockMethod(sum(len(b) for b in zero), "scalar", "S = 0: phi_k(0) = 1/k!, one set for all these states"))
+    for b in dense:
+        m = len(b)
+        if not np.any(S[np.ix_(b, b)]):
+            continue
+        if m <= 2:
+            out.append(BlockMethod(m, "closed form", f"{m} x {m}: divided differences of phi_k over the eigenvalues"))
+        else:
+            why = "" if m < MODAL_MIN else " (not symmetric)"
+            out.append(BlockMethod(m, "dense", f"{m} x {m} matrices by scaling and squaring{why}, O(m^2) per coefficient"))
+    if modal:
+        sparse = sparse_coupling(system, S)
+        read_set, row_set = set(system.equations.read_states), set(system.equations.coupled_rows)
+        for b in modal:
+            states = {int(i) for i in b}
+            how = (f"{len(states & read_set)} state(s) read, {len(states & row_set)} coupled row(s): O(m) per stage"
+                   if sparse else "dense coupling (N not zero on its linear rows): two m x m products per stage")
+            out.append(BlockMethod(len(b), "modal", f"eigenbasis of the symmetric block, diagonal phi_k; {how}"))
+    return tuple(out)

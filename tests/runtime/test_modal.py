@@ -1,0 +1,161 @@
+"""Modal blocks (symdae.runtime.modal, ``sd_modal`` in sd_stepper.c): large symmetric blocks of
+``S`` advanced in their eigenbasis, with stage values only where the model reads them and
+``N`` only where it can be nonzero.
+
+Checked against the dense path, which is independent code: the Python backend forms the
+dense ``n x n`` phi-function matrices of ``h S`` (``Method.coefficients``, SciPy), and a
+compiled run whose ``S`` is not symmetric keeps dense C coefficients.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symdae import load
+from symdae.codegen.build import build_library
+from symdae.codegen.functions import MODAL_MIN
+from symdae.errors import FailureKind, SolverError
+from symdae.methods import get_method
+from symdae.runtime.compiled import load_library, segment_coefficients
+from symdae.runtime.modal import is_modal, sparse_coupling, split_blocks
+from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
+from symdae.splits import make_split
+
+ROOT = Path(__file__).resolve().parents[2]
+HEAT = ROOT / "models/heat.py"
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+@pytest.fixture(scope="module")
+def heat64():
+    return load(HEAT, n=64)
+
+
+def test_heat_rod_couples_through_three_rows_and_reads_six_states(heat64) -> None:
+    """The rod's interior rows are linear with constant coefficients: only the heated end
+    (flux q), the ambient end (T_amb) and the heater are coupled rows; the model reads the
+    two ends, their neighbours, the sensor node and the heater."""
+    eq = heat64.equations
+    n = 64
+    assert eq.coupled_rows == (0, n - 1, n)
+    assert eq.read_states == (0, 1, (n + 1) // 2 - 1, n - 2, n - 1, n)
+    split = make_split(heat64, "structural")
+    dense, modal = split_blocks(split.S, split.blocks())
+    assert [len(b) for b in modal] == [n]
+    assert sparse_coupling(heat64, split.S)
+
+
+def test_is_modal_needs_size_and_exact_symmetry() -> None:
+    m = MODAL_MIN
+    L = -2 * np.eye(m) + np.eye(m, k=1) + np.eye(m, k=-1)
+    block = np.arange(m)
+    assert is_modal(L, block)
+    assert not is_modal(L[: m - 1, : m - 1], block[: m - 1])  # too small
+    skew = L.copy()
+    skew[0, 1] *= 1 + 1e-15
+    assert not is_modal(skew, block)  # not exactly symmetric: dense coefficients
+    assert not is_modal(np.zeros((m, m)), block)  # a zero block is the scalar group
+
+
+@pytest.mark.parametrize("method", ["heerk4", "etdrk4", "heerk2", "heerk1"])
+def test_modal_run_matches_dense_phi_matrices(heat64, method: str) -> None:
+    """Compiled modal run against the Python backend's dense phi(hS) matrices, h ||S|| ~ 1700."""
+    kw = dict(method=method, step=0.1, until=5.0, split="structural")
+    a = simulate(heat64, backend="compiled", **kw)
+    b = simulate(heat64, backend="python", **kw)
+    assert _rel(a.x, b.x) < 1e-10
+    assert _rel(a.y, b.y) < 1e-10
+
+
+def test_modal_coefficients_equal_dense_phi_functions(heat64) -> None:
+    """Q diag(phi-entry(h lam)) Q^T of every tableau entry (sd_modal_coeffs) equals the dense
+    entry of Method.coefficients(h S) on the block: E_i, E_end, A_ij, B_i and the error weights."""
+    split = make_split(heat64, "structural")
+    plan = make_plan(heat64, split, RunOptions("heerk4", 0.1, 1.0))
+    lib = load_library(build_library(heat64).library)
+    data = segment_coefficients(lib, plan, plan.segments[0])
+    mod = data.modal
+    assert mod is not None and len(mod.size) == 1
+    m = int(mod.size[0])
+    Q = mod.Q.reshape(m, m)
+    block = mod.idx
+    cf = get_method("heerk4").coefficients(0.1 * split.S[np.ix_(block, block)])
+    ns = len(cf.E)
+    dense = list(cf.E) + [cf.E_end]
+    dense += [cf.A[i][j] if j < i else np.zeros((m, m)) for i in range(ns) for j in range(ns)]
+    dense += list(cf.B) + list(cf.D)
+    coef = data.mod_coef.reshape(len(dense), m)
+    worst = 0.0
+    for e, M in enumerate(dense):
+        structured = (Q * coef[e]) @ Q.T
+        worst = max(worst, float(np.max(np.abs(structured - M))) / max(float(np.max(np.abs(M))), 1e-300))
+    assert worst < 1e-12
+
+
+def test_dense_coupling_branch_matches_reference(heat64) -> None:
+    """An S that differs from f's constant Jacobian on one linear row: N is not zero there, so
+    the modal block forms every stage value and Q^T N from every row (sparse = 0)."""
+    S = make_split(heat64, "structural").S.copy()
+    S[10, 10] *= 1.001
+    S[9, 9] *= 1.001
+    assert not sparse_coupling(heat64, S)
+    kw = dict(method="heerk4", step=0.05, until=2.0, split=S)
+    a = simulate(heat64, backend="compiled", **kw)
+    b = simulate(heat64, backend="python", **kw)
+    assert _rel(a.x, b.x) < 1e-10
+
+
+def test_stored_every_kth_step_equals_every_step(heat64) -> None:
+    """The modal states are formed only for stored rows (x = z Q^T after the run): a run storing
+    every 4th step equals the every-step run at those steps; the modal coordinates take the
+    same arithmetic, the product x = z Q^T differs only by its summation order (BLAS blocking)."""
+    kw = dict(method="heerk4", step=0.1, until=4.0, split="structural")
+    full = simulate(heat64, **kw)
+    sparse = simulate(heat64, every=4, **kw)
+    assert _rel(sparse.x, full.x[::4]) < 1e-14
+    np.testing.assert_array_equal(sparse.y, full.y[::4])
+
+
+def test_adaptive_modal_run_takes_the_reference_steps(heat64) -> None:
+    kw = dict(method="heerk4", rtol=1e-6, until=3.0, split="structural")
+    a = simulate(heat64, backend="compiled", **kw)
+    b = simulate(heat64, backend="python", **kw)
+    assert a.stats.steps == b.stats.steps and a.stats.rejected_steps == b.stats.rejected_steps
+    np.testing.assert_allclose(a.step_h, b.step_h, rtol=1e-12)
+    assert _rel(a.x, b.x) < 1e-9
+
+
+def test_fixed_step_estimate_bounds_each_state_by_the_block_norm(heat64) -> None:
+    """Fixed steps: the estimate of a modal state is the block's 2-norm (an O(m) upper bound),
+    the same on every state of the block, and at least the dense backend's per-state value."""
+    kw = dict(method="heerk4", step=0.1, until=2.0, split="structural")
+    a = simulate(heat64, backend="compiled", **kw)
+    b = simulate(heat64, backend="python", **kw)
+    rod = [f"rod.u{i}" for i in range(1, 65)]
+    got = np.array([a.stats.local_error_max[k] for k in rod])
+    ref = np.array([b.stats.local_error_max[k] for k in rod])
+    assert np.ptp(got) == 0.0
+    assert got[0] >= ref.max() * (1 - 1e-9)
+    assert got[0] <= np.sqrt(64) * ref.max()
+
+
+def test_divergence_in_a_modal_block_is_reported(heat64) -> None:
+    """A growing rod (negative diffusivity: eigenvalues up to +1700) blows up in z; the failure
+    names a rod state, like the dense backend."""
+    unstable = heat64.with_parameters(D=-0.1)
+    kw = dict(method="heerk4", step=0.1, until=5.0, split="structural")
+    with pytest.raises(SolverError) as compiled:
+        simulate(unstable, backend="compiled", **kw)
+    with pytest.raises(SolverError) as python:
+        simulate(unstable, backend="python", **kw)
+    assert compiled.value.info.kind is FailureKind.DIVERGENCE
+    assert python.value.info.kind is FailureKind.DIVERGENCE
+    assert compiled.value.info.variable.startswith("rod.")
+    assert compiled.value.info.step == python.value.info.step

@@ -961,7 +961,7 @@ static void store(long slot, double t, const double* x, const double* y, double*
 
 int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const double* x0, const double* y0,
            long nsteps, long every, double* t_out, double* x_out, double* y_out,
-           sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max) {
+           sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max, double* z_out) {
     sd_work w;
     w.fsal_ok = 0;
     w.z_live = 0;
@@ -970,6 +970,11 @@ int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const
     w.cursor = 0;
     sd_track_reset(tr);
     double x[SD_NX], y[SD_NY + 1];
+    long nz = 0;
+    if (c->modal)
+        for (int b = 0; b < c->modal->nmod; ++b) nz += c->modal->size[b];
+    else
+        z_out = 0;
     memcpy(x, x0, sizeof(double) * SD_NX);
     if (SD_NY) memcpy(y, y0, sizeof(double) * SD_NY);
     store(0, t0, x, y, t_out, x_out, y_out);
@@ -979,14 +984,17 @@ int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const
         const double t = t0 + (double)n * c->h;
         const double t_next = t0 + (double)(n + 1) * c->h;
         const int stored = (n + 1) % every == 0 || n + 1 == nsteps;
-        w.materialise = stored;
+        w.materialise = stored && !z_out;
         int rc = step_core(m, c, tr, &w, t, t_next, x, y, estimate, n + 1, cnt, fail);
         if (rc) return rc;
         if (estimate) {
             keep_fsal(&w, t_next);
             accumulate(&w, est_sum, est_max);
         }
-        if (stored) store(slot++, t_next, x, y, t_out, x_out, y_out);
+        if (stored) {
+            if (z_out) memcpy(z_out + slot * nz, w.z, sizeof(double) * nz);
+            store(slot++, t_next, x, y, t_out, x_out, y_out);
+        }
         if (progress && (n + 1) % report == 0) progress(n + 1, nsteps);
     }
     return SD_OK;

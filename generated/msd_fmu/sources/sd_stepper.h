@@ -271,10 +271,14 @@ int sd_step(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, dou
  * est_sum/est_max (not NULL; c->dz must be set) every step also computes the local error
  * estimate h sum_i D_i N_i (FSAL stage: the next step's stage 0, so no extra f evaluation
  * but one at the end) and accumulates |estimate| per state into est_sum and its maximum
- * into est_max; the solution is bit-identical to a run without them. */
+ * into est_max; the solution is bit-identical to a run without them.
+ * With z_out (not NULL; modal blocks only) the states of the modal blocks are not formed
+ * at all: each stored row gets their modal coordinates z instead (z_out row k, the blocks'
+ * states in sd_modal order; row 0 is left alone) and the caller forms x_b = Q z for all
+ * stored rows at once (one matrix product per block). */
 int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const double* x0, const double* y0,
            long nsteps, long every, double* t_out, double* x_out, double* y_out,
-           sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max);
+           sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max, double* z_out);
 
 /* ------------------------------------------------------------------ adaptive steps
  * Error control on the weighted RMS norm of the local error estimate,

@@ -95,8 +95,10 @@ COARSE = 10
 TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
 HEAT_RATIOS = (1e-1, 1e-3)
 HEAT_SOLVERS = ("csparse", "lapacklu")
-#: a peer call slower than this ends its ladder (the dense LU at n = 1600)
+#: a peer call slower than this ends its ladder
 HEAT_TIME_CAP = 20.0
+#: the dense LU is tried up to this n (above it a tridiagonal operator's dense LU only loses to CSparse)
+HEAT_DENSE_MAX = 400
 
 
 def heat_system(n: int) -> Any:
@@ -176,7 +178,7 @@ def run_size(n: int, repeats: int, out_tols: tuple[float, ...]) -> dict[str, Any
     # the first setting reaching symdae's error; the fastest such setting counts
     r["idas"] = None
     ladder = []
-    for solver in HEAT_SOLVERS:
+    for solver in HEAT_SOLVERS if n <= HEAT_DENSE_MAX else ("csparse",):
         for ratio in HEAT_RATIOS:
             for tol in out_tols:
                 t0 = time.perf_counter()
@@ -481,7 +483,7 @@ def run_heat(args: argparse.Namespace) -> int:
         + table + "\n\n" + etable + "\n\n"
         f"symdae time = stats.wall_s (integration only, every step stored: the grid t = 0, {DT:g}, ..; the second per-step "
         f"column stores every {COARSE}th step); IDAS time = the integrator call (JIT construction excluded) on the grid of every "
-        f"step, the fastest over linear solvers {', '.join(HEAT_SOLVERS)} and atol = {', '.join(fmt(q) for q in HEAT_RATIOS)} rtol "
+        f"step, the fastest over linear solvers {', '.join(HEAT_SOLVERS)} (the dense LU up to n = {HEAT_DENSE_MAX}) and atol = {', '.join(fmt(q) for q in HEAT_RATIOS)} rtol "
         "of the settings whose rel RMS (mean of states) is at most symdae's (each rtol ladder stops at its first such setting). "
         f"Reference: IDAS reltol 1e-12. Load average {load_start} at the start, {common.load_average()} at the end.\n"
     )

@@ -6,6 +6,21 @@
 
 static inline double absmax(double a, double b) { double x = fabs(b); return x > a ? x : a; }
 
+/* a . b with four partial sums (independent chains the compiler can keep in SIMD lanes; a fixed
+ * summation order, so results are reproducible). */
+static inline double dot(int n, const double* restrict a, const double* restrict b) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int k = 0;
+    for (; k + 3 < n; k += 4) {
+        s0 += a[k] * b[k];
+        s1 += a[k + 1] * b[k + 1];
+        s2 += a[k + 2] * b[k + 2];
+        s3 += a[k + 3] * b[k + 3];
+    }
+    for (; k < n; ++k) s0 += a[k] * b[k];
+    return (s0 + s1) + (s2 + s3);
+}
+
 /* 2^-e with m 2^-e in [0.5, 1) (1 for m == 0 or not finite): exact scaling factors. */
 static double pow2_scale(double m) {
     if (!(m > 0.0) || !isfinite(m)) return 1.0;
@@ -538,10 +553,7 @@ static void modal_expand(int m, const int* idx, const double* Q, const double* z
     const int n = pos ? np : m;
     for (int a = 0; a < n; ++a) {
         const int r = pos ? pos[a] : a;
-        const double* restrict q = Q + (long)r * m;
-        double acc = 0.0;
-        for (int k = 0; k < m; ++k) acc += q[k] * z[k];
-        x[idx[r]] = acc;
+        x[idx[r]] = dot(m, Q + (long)r * m, z);
     }
 }
 
@@ -597,10 +609,7 @@ static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restric
 
 /* (S X)_r of modal state position r of a block: (Q lam z)_r, lam z in w->lz (at the block's offset). */
 static inline double modal_SX(int m, const double* Q, const double* lz, int r) {
-    const double* restrict q = Q + (long)r * m;
-    double acc = 0.0;
-    for (int k = 0; k < m; ++k) acc += q[k] * lz[k];
-    return acc;
+    return dot(m, Q + (long)r * m, lz);
 }
 
 /* w->lz = lam * w->zcur, every modal block. */
@@ -685,8 +694,9 @@ static void project(const sd_track* tr, const double* v, double* p) {
 /* Row i of the scheme: out = E_i x + h sum_{j<i} A_ij N_j (stage i < ns),
  * E_end x + h sum_{j<ns} B_j N_j (i == ns), or the local error estimate
  * h sum_{j<=ns} D_j N_j (i == ns + 1, N_ns the FSAL stage).
- * All states are first combined with the scalar coefficients of the zero-S group
- * (contiguous, vectorisable); the dense blocks then overwrite their own states, and a
+ * All states outside the modal blocks are first combined with the scalar coefficients of the
+ * zero-S group; the dense blocks then overwrite their own states, the modal blocks set theirs
+ * (combine_modal), and a
  * dominant split adds its rank-r correction V (D_E Wt^T x + h sum_j D_j Wt^T N_j). */
 static void combine(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i, double* restrict out) {
     const int ns = c->ns;
@@ -695,12 +705,21 @@ static void combine(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i, d
     const int nj = err ? ns + 1 : last ? ns : i;
     /* Entry index of the j-th weight of row i (sd_phi.h layout). */
 #define ROW_ENTRY(j) (err ? SD_TAB_D(ns, (j)) : last ? SD_TAB_B(ns, (j)) : SD_TAB_A(ns, i, (j)))
-    for (int q = 0; q < SD_NX; ++q) out[q] = err ? 0.0 : w->xn[q];
+    /* the states outside the modal blocks (all of them without: contiguous, vectorisable) */
+    const int nq = c->modal ? c->modal->nother : SD_NX;
+    const int* oth = c->modal ? c->modal->other : 0;
+    for (int k = 0; k < nq; ++k) {
+        const int q = oth ? oth[k] : k;
+        out[q] = err ? 0.0 : w->xn[q];
+    }
     for (int j = 0; j < nj; ++j) {
         const double a = h * (err ? c->dz[j] : last ? c->bz[j] : c->az[i * ns + j]);
         if (a == 0.0) continue;
         const double* restrict Nj = w->N[j];
-        for (int q = 0; q < SD_NX; ++q) out[q] += a * Nj[q];
+        for (int k = 0; k < nq; ++k) {
+            const int q = oth ? oth[k] : k;
+            out[q] += a * Nj[q];
+        }
     }
     if (tr && tr->kind == SD_SPLIT_RELINEARISED) {
         const long nn = (long)SD_NX * SD_NX;
@@ -741,31 +760,20 @@ static void combine(const sd_coeffs* c, const sd_track* tr, sd_work* w, int i, d
 #undef ROW_ENTRY
 }
 
-/* (S X)_r of state r in a sparse run: zero group, dense block (its row of blk_S) or modal block. */
+/* (S X)_r of state r outside the modal blocks in a sparse run: zero group or dense block (its row of blk_S). */
 static double row_SX(const sd_coeffs* c, const sd_work* w, int r) {
-    const sd_modal* md = c->modal;
-    const int kb = md->state_blk[r], pos = md->state_pos[r];
+    const int kb = c->modal->state_blk[r], pos = c->modal->state_pos[r];
     if (kb < 0) return 0.0;
-    if (kb < c->nblk) {
-        const int* idx = c->blk_idx;
-        const double* S = c->blk_S;
-        for (int b = 0; b < kb; ++b) {
-            idx += c->blk_size[b];
-            S += (long)c->blk_size[b] * c->blk_size[b];
-        }
-        const int mb = c->blk_size[kb];
-        double acc = 0.0;
-        for (int q = 0; q < mb; ++q) acc += S[pos * mb + q] * w->X[idx[q]];
-        return acc;
+    const int* idx = c->blk_idx;
+    const double* S = c->blk_S;
+    for (int b = 0; b < kb; ++b) {
+        idx += c->blk_size[b];
+        S += (long)c->blk_size[b] * c->blk_size[b];
     }
-    const int bm = kb - c->nblk;
-    const double* Q = md->Q;
-    long o = 0;
-    for (int b = 0; b < bm; ++b) {
-        Q += (long)md->size[b] * md->size[b];
-        o += md->size[b];
-    }
-    return modal_SX(md->size[bm], Q, w->lz + o, pos);
+    const int mb = c->blk_size[kb];
+    double acc = 0.0;
+    for (int q = 0; q < mb; ++q) acc += S[pos * mb + q] * w->X[idx[q]];
+    return acc;
 }
 
 /* N_i = f(t, X, Y) - S X (S: the constant blocks and modal blocks, the relinearised J, or
@@ -777,7 +785,7 @@ static void stage_derivative(const sd_model* m, const sd_coeffs* c, const sd_tra
         for (int k = 0; k < SD_NX; ++k) w->N[i][k] = 0.0;
         for (int q = 0; q < m->nrows; ++q) {
             const int r = m->rows[q];
-            w->N[i][r] = w->fx[r] - row_SX(c, w, r);
+            if (md->state_blk[r] < c->nblk) w->N[i][r] = w->fx[r] - row_SX(c, w, r);  /* modal rows: modal_derivative */
         }
         modal_derivative(md, w, i);
         return;

@@ -62,6 +62,8 @@ class ModalBlocks:
     state_blk, state_pos
         Per state: ``-1`` zero group, ``0 .. nblk-1`` dense block, ``nblk + b`` modal block ``b``;
         and its position in the block (int32; for ``sparse``).
+    other
+        The states outside the modal blocks, ascending (int32).
     """
 
     size: np.ndarray
@@ -75,6 +77,7 @@ class ModalBlocks:
     sparse: bool
     state_blk: np.ndarray
     state_pos: np.ndarray
+    other: np.ndarray
 
     @property
     def n_states(self) -> int:
@@ -162,6 +165,7 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
         lam=np.concatenate(lams) if lams else np.zeros(0),
         nread=i32(nread), read=i32(reads), nrow=i32(nrow), row=i32(rows),
         sparse=sparse, state_blk=state_blk, state_pos=state_pos,
+        other=np.flatnonzero(state_blk < len(dense_nonzero)).astype(np.int32),
     )
 
 

@@ -112,6 +112,8 @@ typedef struct {
     int sparse;
     const int* state_blk;    /* [nx] (sparse only) */
     const int* state_pos;    /* [nx] (sparse only) */
+    int nother;
+    const int* other;        /* [nother] ascending: the states outside the modal blocks */
 } sd_modal;
 
 typedef struct {

@@ -463,6 +463,10 @@ def run_heat(args: argparse.Namespace) -> int:
     keys = ("symbolic_s", "split_s", "phi_s", "codegen_s", "compile_s", "per_step_s", "per_step_coarse_s", "symdae_per_unit_time_s")
     expo = {k: fit_exponent(ns, [r[k] for r in rows]) for k in keys}
     expo["idas_per_unit_time_s"] = fit_exponent(ns, [r["idas"]["per_unit_time_s"] if r["idas"] else math.nan for r in rows])
+    # the same fits over the sizes whose rod block runs modal (below MODAL_MIN it keeps dense matrices)
+    modal_rows = [r for r in rows if max(r["phi_methods"], key=lambda b: b["states"])["kind"] == "modal"]
+    for k in ("per_step_s", "per_step_coarse_s", "phi_s"):
+        expo[f"{k} (modal sizes, {len(modal_rows)})"] = fit_exponent([r["n"] for r in modal_rows], [r[k] for r in modal_rows])
     def peer(r: dict[str, Any]) -> str:
         p = r["idas"]
         return f"{p['solver']}, rtol {fmt(p['rtol'])}, atol {fmt(p['atol_ratio'])} rtol" if p else "not matched"

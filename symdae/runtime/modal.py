@@ -102,9 +102,15 @@ def split_blocks(S: np.ndarray, blocks: Sequence[np.ndarray]) -> tuple[list[np.n
     return dense, modal
 
 
+@cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
 @lru_cache(maxsize=32)
 def _eigh(m: int, packed: bytes) -> tuple[np.ndarray, np.ndarray]:
-    lam, Q = np.linalg.eigh(np.frombuffer(packed, dtype=float).reshape(m, m))
+    with _blas().limit(limits=1, user_api="blas"):  # see modal_states: 0.19 s instead of 2.2 s at m = 800 on a loaded machine
+        lam, Q = np.linalg.eigh(np.frombuffer(packed, dtype=float).reshape(m, m))
     return lam, np.ascontiguousarray(Q)
 
 
@@ -128,7 +134,6 @@ def sparse_coupling(system: System, S: np.ndarray) -> bool:
 def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], modal: Sequence[np.ndarray]) -> ModalBlocks:
     """The ``sd_modal`` data of the ``modal`` blocks of ``S`` (``dense``: the other nonzero blocks, in ``sd_coeffs`` order)."""
     n = system.n_x
-    _blas()  # found once per process, at set-up rather than in the first run's timed integration
     sparse = sparse_coupling(system, S)
     eq = system.equations
     read_set, row_set = set(eq.read_states), set(eq.coupled_rows)
@@ -179,11 +184,6 @@ class BlockMethod:
 
     def to_dict(self) -> dict[str, object]:
         return {"states": self.states, "kind": self.kind, "detail": self.detail}
-
-
-@cache
-def _blas() -> ThreadpoolController:
-    return ThreadpoolController()
 
 
 def modal_states(mod: ModalBlocks, z: np.ndarray, x: np.ndarray) -> None:

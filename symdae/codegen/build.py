@@ -19,7 +19,10 @@
   killed half-way leaves only a temporary folder that is ignored (and cleaned later).
 * On load, the manifest's hash is recomputed from the files on disk; a folder whose
   sources do not match is rebuilt, never used.
-* The compiler is ``$CC`` or ``cc``, run with :mod:`subprocess` (no shell, no chdir).
+* The model functions are split into translation units by size
+  (:mod:`symdae.codegen.units`) that are compiled in parallel, each with optimisation flags
+  chosen by its size (:mod:`symdae.codegen.cc`); those per-file flags are part of the hash
+  and of the manifest (``unit_cflags``), and every unit's object stays in the folder.
 """
 
 from __future__ import annotations
@@ -29,30 +32,33 @@ import json
 import logging
 import os
 import platform
-import shlex
 import shutil
-import subprocess
 import tempfile
 import time
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 
 from symdae import __version__
 from symdae.structure import Structure, output_structure
+from symdae.codegen.cc import CFLAGS, DEFAULT_OPT, compile_shared, compiler, compiler_id, has_compiler, optimisation
 from symdae.codegen.emit import model_sources, stepper_sources
 from symdae.codegen.functions import model_functions
+from symdae.codegen.units import UNIT_INSTRUCTIONS, model_units
 from symdae.errors import BuildError
 from symdae.fileio import default_mode
 from symdae.model.system import Equations, System
 
 log = logging.getLogger(__name__)
 
-CFLAGS = ("-O3", "-fno-semantic-interposition", "-fPIC", "-std=gnu99", "-Wall", "-Wno-unused-variable", "-Wno-unused-parameter")
+#: The public names; ``compile_shared``, ``compiler`` and ``has_compiler`` (of
+#: :mod:`symdae.codegen.cc`) are re-exported for the runtime and the tests that import them from here.
+__all__ = ["LIBRARY", "MANIFEST", "Build", "Sources", "build_library", "compile_shared", "compiler", "content_hash",
+           "default_root", "generate", "has_compiler", "library_sources", "sources_digest"]
+
 MANIFEST = "manifest.json"
 LIBRARY = "libsdmodel.so"
 #: Temporary build folders older than this (seconds) are removed by later builds.
@@ -62,30 +68,6 @@ STALE_TMP_S = 3600.0
 def default_root() -> Path:
     """``$SYMDAE_GENERATED`` or ``./generated``."""
     return Path(os.environ.get("SYMDAE_GENERATED", "generated"))
-
-
-def compiler() -> list[str]:
-    """The C compiler command: ``$CC`` (may hold arguments) or ``cc``."""
-    return shlex.split(os.environ.get("CC", "cc")) or ["cc"]
-
-
-def has_compiler() -> bool:
-    """True if the C compiler can be found."""
-    return shutil.which(compiler()[0]) is not None
-
-
-def _compiler_id(cc: list[str]) -> str:
-    return _compiler_id_of(tuple(cc))
-
-
-@lru_cache(maxsize=8)
-def _compiler_id_of(cc: tuple[str, ...]) -> str:
-    """First line of ``cc --version`` (once per compiler command and process)."""
-    try:
-        out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30, check=False)
-        return (out.stdout or out.stderr).strip().splitlines()[0] if (out.stdout or out.stderr).strip() else cc[0]
-    except (OSError, subprocess.TimeoutExpired):
-        return cc[0]
 
 
 def sources_digest(sources: Mapping[str, str]) -> hashlib._Hash:
@@ -99,32 +81,16 @@ def sources_digest(sources: Mapping[str, str]) -> hashlib._Hash:
     return h
 
 
-def content_hash(sources: Mapping[str, str], cc_id: str, flags: tuple[str, ...]) -> str:
-    """SHA-256 over file names and bytes (sorted), compiler identity and flags."""
+def content_hash(sources: Mapping[str, str], cc_id: str, flags: tuple[str, ...],
+                 unit_flags: Mapping[str, tuple[str, ...]]) -> str:
+    """SHA-256 over file names and bytes (sorted), compiler identity, flags and each file's
+    own (optimisation) flags."""
     h = sources_digest(sources)
     h.update(cc_id.encode())
     h.update(" ".join(flags).encode())
+    for name in sorted(unit_flags):
+        h.update(f"\0{name}: {' '.join(unit_flags[name])}".encode())
     return h.hexdigest()
-
-
-def compile_shared(c_files: list[Path], library: Path, what: str, extra_flags: tuple[str, ...] = ()) -> None:
-    """Compile C files into the shared library ``library`` with :func:`compiler`, ``CFLAGS``
-    and ``extra_flags``.
-
-    Raises
-    ------
-    BuildError
-        If the compiler cannot be run or fails (its stderr is in the message).
-    """
-    cc = compiler()
-    cmd = [*cc, *CFLAGS, *extra_flags, "-shared", "-o", str(library), *(str(f) for f in c_files), "-lm"]
-    log.info("compiling %s", " ".join(cmd))
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        raise BuildError(f"running the C compiler failed: {exc}") from None
-    if proc.returncode != 0 or not library.is_file():
-        raise BuildError(f"C compiler '{cc[0]}' failed (exit {proc.returncode}) building {what}", proc.stderr or proc.stdout)
 
 
 @dataclass(frozen=True)
@@ -137,30 +103,60 @@ class Build:
     reused: bool
 
 
-def generate(system: System, structure: Structure | None = None) -> dict[str, str]:
-    """All C sources of the model library (model functions, table, stepper).
+@dataclass(frozen=True)
+class Sources:
+    """The C files of a model library and the optimisation flags of each ``.c`` file."""
 
-    They do not depend on the parameter values (see the module docstring)."""
+    files: dict[str, str]
+    unit_flags: dict[str, tuple[str, ...]]
+    #: Per generated unit: its functions and CasADi instruction count (for the manifest).
+    units: dict[str, dict]
+
+
+def library_sources(system: System, structure: Structure | None = None,
+                    unit_instructions: int = UNIT_INSTRUCTIONS) -> Sources:
+    """All C sources of the model library (model units, table, stepper) and their flags:
+    a generated unit gets :func:`~symdae.codegen.cc.optimisation` of its size, the rest
+    :data:`~symdae.codegen.cc.DEFAULT_OPT`.
+
+    ``unit_instructions`` is the unit size of :func:`~symdae.codegen.units.model_units`
+    (``0``: one unit per function; a huge value: one unit for all).  The sources do not
+    depend on the parameter values (see the module docstring)."""
     st = structure or output_structure(system)
-    return {**model_sources(system, model_functions(system, st)), **stepper_sources()}
+    fns = model_functions(system, st)
+    units = model_units(system.name, fns.all(), unit_instructions)
+    files = {**model_sources(system, fns, units), **stepper_sources()}
+    flags = {name: DEFAULT_OPT for name in files if name.endswith(".c")}
+    flags |= {unit.file: optimisation(unit.instructions) for unit in units}
+    described = {unit.file: {"functions": [fn.name() for fn in unit.functions], "instructions": unit.instructions}
+                 for unit in units}
+    return Sources(files, flags, described)
 
 
-_GENERATED: weakref.WeakKeyDictionary[Equations, dict[tuple, tuple[dict[str, str], str]]] = weakref.WeakKeyDictionary()
+def generate(system: System, structure: Structure | None = None) -> dict[str, str]:
+    """All C sources of the model library by file name (:func:`library_sources`)."""
+    return library_sources(system, structure).files
 
 
-def _generated(system: System, structure: Structure | None, cc_id: str) -> tuple[dict[str, str], str]:
-    """:func:`generate` and the :func:`content_hash`, once per equations, model name,
-    structure and compiler in this process."""
+_GENERATED: weakref.WeakKeyDictionary[Equations, dict[tuple, tuple[Sources, str]]] = weakref.WeakKeyDictionary()
+
+
+def _generated(system: System, structure: Structure | None, cc_id: str, unit_instructions: int) -> tuple[Sources, str]:
+    """:func:`library_sources` and the :func:`content_hash`, once per equations, model name,
+    structure, compiler and unit size in this process."""
     per_equations = _GENERATED.setdefault(system.equations, {})
-    key = (system.name, structure, cc_id)
+    key = (system.name, structure, cc_id, unit_instructions)
     if key not in per_equations:
-        sources = generate(system, structure)
-        per_equations[key] = (sources, content_hash(sources, cc_id, CFLAGS))
+        sources = library_sources(system, structure, unit_instructions)
+        per_equations[key] = (sources, content_hash(sources.files, cc_id, CFLAGS, sources.unit_flags))
     return per_equations[key]
 
 
-def build_library(system: System, structure: Structure | None = None, root: Path | None = None) -> Build:
+def build_library(system: System, structure: Structure | None = None, root: Path | None = None,
+                  unit_instructions: int = UNIT_INSTRUCTIONS) -> Build:
     """Generate and compile (or reuse) the shared library of a system.
+
+    ``unit_instructions``: the size of the translation units (:func:`library_sources`).
 
     Raises
     ------
@@ -173,8 +169,8 @@ def build_library(system: System, structure: Structure | None = None, root: Path
     root = Path(root) if root is not None else default_root()
     root.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    cc_id = _compiler_id(cc)
-    sources, digest = _generated(system, structure, cc_id)
+    cc_id = compiler_id(cc)
+    sources, digest = _generated(system, structure, cc_id, unit_instructions)
     final = root / f"{system.name}-{digest[:16]}"
     if _valid(final, digest):
         log.info("build %s is up to date (hash %s)", final, digest[:16])
@@ -182,9 +178,10 @@ def build_library(system: System, structure: Structure | None = None, root: Path
     _clean_stale(root)
     tmp = Path(tempfile.mkdtemp(prefix=f".{system.name}-{digest[:16]}.tmp-", dir=root))
     try:
-        for name, text in sources.items():
+        for name, text in sources.files.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        compile_shared(sorted(tmp / n for n in sources if n.endswith(".c")), tmp / LIBRARY, system.name)
+        compile_shared(sorted(tmp / n for n in sources.unit_flags), tmp / LIBRARY, system.name,
+                       unit_flags=sources.unit_flags)
         manifest = {
             "model": system.name,
             "source": system.source,
@@ -194,12 +191,14 @@ def build_library(system: System, structure: Structure | None = None, root: Path
             "x_names": list(system.x_names),
             "y_names": list(system.y_names),
             "parameters": list(system.parameters),
-            "files": sorted(sources),
+            "files": sorted(sources.files),
+            "units": sources.units,
             "casadi_version": ca.__version__,
             "symdae_version": __version__,
             "compiler": cc_id,
             "compiler_command": cc,
             "cflags": list(CFLAGS),
+            "unit_cflags": {name: list(flags) for name, flags in sources.unit_flags.items()},
             "platform": platform.platform(),
             "build_seconds": round(time.perf_counter() - t0, 3),
             "note": "parameter values, method, step and split are run-time data: this library serves any of them",
@@ -272,7 +271,8 @@ def _verify(folder: Path, digest: str) -> dict | None:
     try:
         manifest = json.loads(man.read_text(encoding="utf-8"))
         sources = {name: (folder / name).read_text(encoding="utf-8") for name in manifest["files"]}
-        recomputed = content_hash(sources, manifest["compiler"], tuple(manifest["cflags"]))
+        unit_flags = {name: tuple(flags) for name, flags in manifest["unit_cflags"].items()}
+        recomputed = content_hash(sources, manifest["compiler"], tuple(manifest["cflags"]), unit_flags)
     except (OSError, ValueError, KeyError, TypeError):
         return None
     if recomputed != manifest.get("hash") or recomputed != digest:

@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from symdae.codegen.functions import ARGUMENTS, ModelFunctions
+from symdae.codegen.units import Unit, model_units
 from symdae.model.system import System
 
 #: CasADi code generation options (see the REFERENCES: casadi_int, with_header, ...).
@@ -45,17 +46,25 @@ def c_doubles(values: Sequence[float] | np.ndarray) -> str:
     return "{\n    " + ",\n    ".join(lines) + "\n}"
 
 
-def model_sources(system: System, fns: ModelFunctions) -> dict[str, str]:
-    """``<model>_model.c`` (CasADi), ``sd_model.h`` (sizes), ``<model>_table.c`` (phases, names).
+def unit_source(unit: Unit) -> str:
+    """The C text of one translation unit: its functions through one CasADi code generator."""
+    cg = ca.CodeGenerator(unit.file, CASADI_OPTIONS)
+    for fn in unit.functions:
+        cg.add(fn)
+    return cg.dump()
 
+
+def model_sources(system: System, fns: ModelFunctions, units: Sequence[Unit] | None = None) -> dict[str, str]:
+    """The model's translation units (CasADi; ``<model>_model.c`` and, for a large model,
+    ``<model>_model_<k>.c``), ``sd_model.h`` (sizes), ``<model>_table.c`` (phases, names).
+
+    ``units`` partitions ``fns.all()`` (default: :func:`~symdae.codegen.units.model_units`).
     Parameter values appear nowhere: the functions take ``p`` at run time, and the table
     lists only the parameter names (``sd_p_names``, in the order of ``p``)."""
     name = system.name
-    cg = ca.CodeGenerator(f"{name}_model.c", CASADI_OPTIONS)
-    for fn in fns.all():
-        cg.add(fn)
-    model_c = cg.dump()
     funcs = fns.all()
+    units = model_units(name, funcs) if units is None else units
+    model_c = {unit.file: unit_source(unit) for unit in units}
     sz = {
         "ARG": max(fn.sz_arg() for fn in funcs),
         "RES": max(fn.sz_res() for fn in funcs),
@@ -124,4 +133,4 @@ const char* const sd_u_names[] = {{
 
 const sd_model sd_the_model = {{{system.n_x}, {system.n_y}, {len(fns.phases)}, {fns.f.name()}, {f_rows}, {len(fns.rows)}, sd_f_rows, {jacobians}, sd_phases, sd_x_names, sd_y_names, {system.n_u}, sd_u_names}};
 """
-    return {f"{name}_model.c": model_c, "sd_model.h": header, f"{name}_table.c": table}
+    return {**model_c, "sd_model.h": header, f"{name}_table.c": table}

@@ -27,7 +27,8 @@ import zipfile
 from importlib import resources
 from pathlib import Path
 
-from symdae.codegen.build import compile_shared, compiler, sources_digest
+from symdae.codegen.build import sources_digest
+from symdae.codegen.cc import compile_shared, compiler
 from symdae.codegen.emit import c_string, stepper_sources
 from symdae.errors import OutputError
 from symdae.export import c_sources

@@ -20,13 +20,17 @@ from symdae.codegen.functions import MODAL_MIN
 from symdae.errors import FailureKind, SolverError
 from symdae.methods import get_method
 from symdae.runtime.compiled import load_library, segment_coefficients
-from symdae.runtime.modal import is_modal, sparse_coupling, split_blocks
+from symdae.runtime.modal import is_modal, phi_methods, sparse_coupling, split_blocks
 from symdae.runtime.plan import RunOptions, make_plan
 from symdae.simulate import simulate
-from symdae.splits import make_split
+from symdae.splits import Split, make_split
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAT = ROOT / "models/heat.py"
+
+
+def S_split(S: np.ndarray) -> Split:
+    return Split("given", S)
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -50,6 +54,18 @@ def test_heat_rod_couples_through_three_rows_and_reads_six_states(heat64) -> Non
     dense, modal = split_blocks(split.S, split.blocks())
     assert [len(b) for b in modal] == [n]
     assert sparse_coupling(heat64, split.S)
+
+
+def test_phi_methods_report_the_block_choice(heat64) -> None:
+    """What `symdae analyze` prints: the rod's block modal with its sparse coupling, the heater closed form;
+    a non-symmetric copy of the rod's block is dense."""
+    split = make_split(heat64, "structural")
+    kinds = {(b.states, b.kind) for b in phi_methods(heat64, split)}
+    assert kinds == {(64, "modal"), (1, "closed form")}
+    assert "5 state(s) read, 2 coupled row(s)" in next(b.detail for b in phi_methods(heat64, split) if b.kind == "modal")
+    S = split.S.copy()
+    S[0, 1] *= 1.5
+    assert {(b.states, b.kind) for b in phi_methods(heat64, S_split(S))} == {(64, "dense"), (1, "closed form")}
 
 
 def test_is_modal_needs_size_and_exact_symmetry() -> None:

@@ -194,6 +194,7 @@ def test_cli_analyze_json_and_plots(tmp_path, capsys):
     assert rc == 0
     d = json.loads(capsys.readouterr().out)
     assert d["chosen"]["name"] and {c["name"] for c in d["candidates"]} == set(CANDIDATES)
+    assert sum(b["states"] for b in d["phi_functions"]) == 2 and all(b["kind"] and b["detail"] for b in d["phi_functions"])
     for name in ("spectra.png", "rho_R.png", "stability_regions.png"):
         assert (tmp_path / name).stat().st_size > 1000
 
@@ -202,7 +203,8 @@ def test_cli_analyze_text_and_bad_requests(capsys):
     from symdae.cli import main
 
     assert main(["analyze", str(MODELS / "water_tanks.toml"), "--samples", "1"]) == 0
-    assert "chosen for h = 0.001:" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "chosen for h = 0.001:" in out and "in the compiled stepper:" in out
     assert main(["analyze", str(MODELS / "rotor.toml"), "--stiff-param", "Kz"]) == 2
     assert "unknown stiffness parameter 'Kz'" in capsys.readouterr().err
     assert main(["simulate", str(MODELS / "water_tanks.toml"), "--split", "diagonal", "--quiet"]) == 2

@@ -104,11 +104,13 @@ def split_blocks(S: np.ndarray, blocks: Sequence[np.ndarray]) -> tuple[list[np.n
 
 @cache
 def _blas() -> ThreadpoolController:
+    """The process's BLAS thread pools (threadpoolctl), found once, at the first modal block's set-up."""
     return ThreadpoolController()
 
 
 @lru_cache(maxsize=32)
 def _eigh(m: int, packed: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric block (row-major bytes), cached."""
     with _blas().limit(limits=1, user_api="blas"):  # see modal_states: 0.19 s instead of 2.2 s at m = 800 on a loaded machine
         lam, Q = np.linalg.eigh(np.frombuffer(packed, dtype=float).reshape(m, m))
     return lam, np.ascontiguousarray(Q)

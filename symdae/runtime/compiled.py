@@ -53,7 +53,7 @@ from symdae.runtime.layout import (
     zero_group_coefficients,
 )
 from symdae.runtime.limits import MAX_STORED_BYTES
-from symdae.runtime.modal import modal_blocks, modal_states, split_blocks
+from symdae.runtime.modal import modal_blocks, modal_estimate_bound, modal_states, split_blocks
 from symdae.runtime.plan import LATTICE, Plan, RawResult, Segment, blowup_limit, solver_error
 from symdae.structure import INIT_NEWTON_MAX_ITER, INIT_NEWTON_TOL, newton_outputs
 
@@ -258,6 +258,9 @@ def run(plan: Plan, progress: Callable[[int, int], None] | None, build: Build) -
         ys.append(y_out[1:])
         x, y = np.ascontiguousarray(x_out[-1]), np.ascontiguousarray(y_out[-1])
         first, t_start = first + seg.n_steps, t_start + seg.n_steps * seg.h
+    if datas[0].modal is not None:
+        for est in (est_sum, est_max):
+            modal_estimate_bound(datas[0].modal, est)
     if len(plan.segments) == 1:  # one sd_run stored exactly the plan's grid
         x_all, y_all = x_out, y_out
     else:

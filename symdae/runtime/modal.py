@@ -176,6 +176,16 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
     )
 
 
+def modal_estimate_bound(mod: ModalBlocks, est: np.ndarray) -> None:
+    """Turn the per-mode accumulated error estimate of the modal blocks (``sd_run``: mode ``k``
+    of a block in the slot of its ``k``-th state) into per-state upper bounds, in place:
+    ``sum_n |(Q e_n)_r| <= sum_k |Q_rk| sum_n |e_n,k|`` (and likewise for the largest value)."""
+    q = 0
+    for m, idx in zip(mod.size.tolist(), np.split(mod.idx, np.cumsum(mod.size)[:-1]), strict=True):
+        est[idx] = np.abs(mod.Q[q:q + m * m].reshape(m, m)) @ est[idx]
+        q += m * m
+
+
 @dataclass(frozen=True)
 class BlockMethod:
     """How the compiled stepper evaluates the phi-functions of one diagonal block of ``S``."""

@@ -148,18 +148,20 @@ def test_adaptive_modal_run_takes_the_reference_steps(heat64) -> None:
     assert _rel(a.x, b.x) < 1e-9
 
 
-def test_fixed_step_estimate_bounds_each_state_by_the_block_norm(heat64) -> None:
-    """Fixed steps: the estimate of a modal state is the block's 2-norm (an O(m) upper bound),
-    the same on every state of the block, and at least the dense backend's per-state value."""
+def test_fixed_step_estimate_bounds_each_state(heat64) -> None:
+    """Fixed steps accumulate a modal block's estimate per mode (O(m) per step) and bound each
+    state's sum and largest value by |Q| times them: at least the dense backend's per-state
+    values, and tight where the estimate is large."""
     kw = dict(method="heerk4", step=0.1, until=2.0, split="structural")
     a = simulate(heat64, backend="compiled", **kw)
     b = simulate(heat64, backend="python", **kw)
     rod = [f"rod.u{i}" for i in range(1, 65)]
-    got = np.array([a.stats.local_error_max[k] for k in rod])
-    ref = np.array([b.stats.local_error_max[k] for k in rod])
-    assert np.ptp(got) == 0.0
-    assert got[0] >= ref.max() * (1 - 1e-9)
-    assert got[0] <= np.sqrt(64) * ref.max()
+    for stat in ("local_error_max", "error_estimate"):
+        got = np.array([getattr(a.stats, stat)[k] for k in rod])
+        ref = np.array([getattr(b.stats, stat)[k] for k in rod])
+        assert np.all(got >= ref * (1 - 1e-9)), stat
+        assert got[0] <= 3.0 * ref[0], stat  # the heated end, where the error is
+    assert a.stats.error_estimate["heater.Th"] == pytest.approx(b.stats.error_estimate["heater.Th"], rel=1e-9)
 
 
 def test_divergence_in_a_modal_block_is_reported(heat64) -> None:

@@ -560,8 +560,9 @@ static void modal_expand(int m, const int* idx, const double* Q, const double* z
 /* Row i of the scheme (as combine) on the modal blocks: the modal coordinates (stage i < ns:
  * w->zs; i == ns: w->znew; the error row: w->zs as scratch), then the states: at the read
  * positions for a stage, for the end of a step also the others when it is materialised; the
- * error estimate per state (Q est_z, w->est_exact: adaptive runs) or the bound ||est_z||_2
- * on every state of the block (fixed steps: O(m) instead of O(m^2)). */
+ * error estimate per state (Q est_z, w->est_exact: adaptive runs) or, in fixed steps, est_z
+ * itself, mode k in the slot of the block's k-th state (O(m) instead of O(m^2)): sd_run then
+ * accumulates |est_z| per mode, and the caller bounds each state's sum by |Q| times it. */
 static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restrict out) {
     const sd_modal* md = c->modal;
     const int ns = c->ns;
@@ -590,10 +591,7 @@ static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restric
             for (int k = 0; k < m; ++k) zb[k] += h * a[k] * zj[k];
         }
         if (err && !w->est_exact) {
-            double s2 = 0.0;
-            for (int k = 0; k < m; ++k) s2 += zb[k] * zb[k];
-            const double bound = sqrt(s2);
-            for (int r = 0; r < m; ++r) out[idx[r]] = bound;
+            for (int k = 0; k < m; ++k) out[idx[k]] = zb[k];  /* mode k in the slot of the block's k-th state */
         } else if (err || (last && w->materialise)) {
             modal_expand(m, idx, Q, zb, 0, 0, out);
         } else {

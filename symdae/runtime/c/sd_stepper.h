@@ -164,7 +164,7 @@ typedef struct {
     const double* zcur;                       /* the modal coordinates of the X that N is formed at */
     int z_live;                               /* z holds Q^T x_n of the x passed to the step */
     int materialise;                          /* the step leaves every state of x up to date */
-    int est_exact;                            /* modal blocks: the estimate per state (else the block's 2-norm on each) */
+    int est_exact;                            /* modal blocks: the estimate per state (else per mode, see combine_modal) */
     double fr[SD_NX];                         /* f_rows */
     double fsal[SD_NX], fnext[SD_NX];         /* f at (fsal_t, x, y), reused as stage 0; f at the step's end */
     double fsal_t;
@@ -277,7 +277,9 @@ int sd_step(const sd_model* m, const sd_coeffs* c, sd_track* tr, sd_work* w, dou
  * With z_out (not NULL; modal blocks only) the states of the modal blocks are not formed
  * at all: each stored row gets their modal coordinates z instead (z_out row k, the blocks'
  * states in sd_modal order; row 0 is left alone) and the caller forms x_b = Q z for all
- * stored rows at once (one matrix product per block). */
+ * stored rows at once (one matrix product per block). The error estimate of a modal block
+ * is accumulated per mode (est_sum/est_max at the block's k-th state hold mode k's); the
+ * caller bounds the states' values by |Q| times them. */
 int sd_run(const sd_model* m, const sd_coeffs* c, sd_track* tr, double t0, const double* x0, const double* y0,
            long nsteps, long every, double* t_out, double* x_out, double* y_out,
            sd_counts* cnt, sd_fail* fail, sd_progress progress, double* est_sum, double* est_max, double* z_out);

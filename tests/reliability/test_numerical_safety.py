@@ -102,16 +102,22 @@ if (MODELS / "heat.py").is_file():
         "Tset": st.floats(0.5, 2.0), "w": st.floats(0.05, 0.5)}), [1e-3, 5e-3])
 
 
+#: Magnitudes below this are compared absolutely (see _rel): 1e20 above the smallest normal number.
+TINY = 1e-288
+
+
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
     """Largest deviation relative to each column's magnitude, floored at 1e-9 of the largest
     column: the backends compute the phi-function coefficients of dense S blocks with
     independent kernels (C Taylor/closed forms, SciPy expm), which agree to round-off relative
     to the block, not relative to a state that is 1e-20 of its neighbours (the far end of the
-    heat rod early in a run)."""
+    heat rod early in a run). The absolute floor :data:`TINY` keeps subnormal arithmetic out:
+    a rotor started at phi1_0 = 1e-300 has products below 2.2e-308 that hold fewer digits
+    (the backends then differ by 5 % of 1e-300, i.e. by 5e-302)."""
     if not a.size:
         return 0.0
     col = np.max(np.abs(b), axis=0)
-    scale = np.maximum(col, max(1e-9 * float(np.max(col, initial=0.0)), 1e-300))
+    scale = np.maximum(col, max(1e-9 * float(np.max(col, initial=0.0)), TINY))
     return float(np.max(np.abs(a - b) / scale))
 
 

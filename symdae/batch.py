@@ -116,7 +116,7 @@ class Runner:
         self.options = options
         self.split = split
         self.stiff_param = stiff_param
-        self.backend = backends.prepare(system, structure_of(system), backend)
+        self.backend = backends.prepare(system, structure_of(system), backend, options.force)
 
     def run(self, parameters: Mapping[str, float] | None = None) -> RunOutcome:
         """One run with ``parameters`` (global or unambiguous local names) replacing the

@@ -52,7 +52,12 @@ class MethodError(SymdaeError):
 
 
 class LimitError(MethodError):
-    """A run would exceed a documented size limit (steps, stored output); ``force`` lifts it."""
+    """A run or a build would exceed a documented size limit (steps, stored output, memory,
+    generated code); ``force`` lifts those that guard against waiting, not against a crash."""
+
+
+#: How a user lifts a :class:`LimitError` (the end of its message).
+FORCE_HINT = "or pass --force (Python: force=True)"
 
 
 class OutputError(SymdaeError):

@@ -22,6 +22,7 @@ from symdae.methods import Method
 from symdae.methods.registry import requested_name
 from symdae.model.system import System
 from symdae.runtime import backends
+from symdae.runtime.guards import check_plan
 from symdae.runtime.inputs import Signal, signals
 from symdae.runtime.plan import DEFAULT_MAX_STEPS, Plan, RunOptions, check_request, make_plan, solver_error
 from symdae.solution import Solution, Stats
@@ -36,7 +37,7 @@ def resolve_split(system: System, method: Method, split: str | Split | np.ndarra
     """The split a run uses: ``S = 0`` for classical methods; for exponential methods the
     requested one, or (``None``/``"auto"``) the analysis's recommendation for the step."""
     if not method.exponential:
-        if split not in (None, "none", "auto", "declared"):
+        if not (split is None or (isinstance(split, str) and split in ("none", "auto", "declared"))):
             log.warning("method %s is not exponential: split %r ignored, S = 0", method.name, getattr(split, "name", split))
         return make_split(system, "none")
     if split is None or (isinstance(split, str) and split == "auto"):
@@ -51,6 +52,9 @@ def plan_run(system: System, options: RunOptions, split: str | Split | np.ndarra
     work, the split resolved (:func:`resolve_split`), then :func:`~symdae.runtime.plan.make_plan`
     with the signals of the external inputs (:func:`~symdae.runtime.inputs.signals`).
 
+    A plan the backend cannot run (a split it does not support, coefficients that do not fit
+    into memory) is refused here (:func:`~symdae.runtime.guards.check_plan`).
+
     :func:`simulate` and the batch runner (:mod:`symdae.batch`) share it, so a run of
     either is the same computation.
     """
@@ -59,7 +63,9 @@ def plan_run(system: System, options: RunOptions, split: str | Split | np.ndarra
     # An adaptive run takes the split the analysis recommends for its largest step (default 1e-3).
     split_step = options.h_max if options.adaptive and options.h_max is not None else options.step
     sp = resolve_split(system, options.method, split, split_step, stiff_param, backend)
-    return make_plan(system, sp, options, drive)
+    plan = make_plan(system, sp, options, drive)
+    check_plan(plan, backends.resolved(backend), options.force)
+    return plan
 
 
 def with_prediction(plan: Plan) -> Plan:
@@ -154,7 +160,9 @@ def simulate(
         Restart from the end of a previous :class:`Solution` of the same model: its last
         time and state become ``t0`` and ``x0`` (give either ``start`` or ``t0``/``x0``).
     force
-        Run even above the size limits of :mod:`symdae.runtime.limits` (steps, stored output).
+        Run even above the size limits of :mod:`symdae.runtime.limits` (steps, stored output),
+        of the available memory (:mod:`symdae.runtime.guards`) and of the generated code
+        (:mod:`symdae.codegen.limits`).
     rtol, atol
         Adaptive steps: relative tolerance and absolute tolerance (a number or one per
         state; default ``1e-3 rtol``) of the weighted RMS norm of the local error estimate
@@ -198,7 +206,7 @@ def simulate(
     plan = plan_run(system, options, split, stiff_param, backend, inputs)
     planned = time.perf_counter() - t_setup
     try:
-        done = backends.run(plan, backend, progress)
+        done = backends.run(plan, backend, progress, force)
     except SolverError as exc:
         raise _with_prediction(plan, exc) from None
     raw, backend, setup = done.raw, done.backend, planned + done.prepare_s

@@ -53,7 +53,7 @@ from symdae.fileio import atomic_output
 from symdae.methods import Method, get_method
 from symdae.methods.stability import spectral_radius as _rho
 from symdae.model.system import System
-from symdae.splits import CANDIDATES, Split, SplitKind, jacobian_parameter_derivative, make_split, split_at
+from symdae.splits import CANDIDATES, FOLLOWING, Split, SplitKind, jacobian_parameter_derivative, make_split, split_at
 
 log = logging.getLogger(__name__)
 
@@ -243,6 +243,14 @@ def _fingerprint(system: System, method: Method, step: float) -> str:
     return h.hexdigest()[:20]
 
 
+def runnable_candidates(system: System, backend: str) -> tuple[str, ...]:
+    """The candidate splits ``backend`` can run for ``system``: all of :data:`CANDIDATES`, but
+    the compiled stepper runs the splits that follow the solution only up to ``n_x = TRACK_NX_MAX``."""
+    if backend == "compiled" and system.n_x > TRACK_NX_MAX:
+        return tuple(name for name in CANDIDATES if name not in FOLLOWING)
+    return tuple(CANDIDATES)
+
+
 def recommended_split(system: System, method: str | Method, step: float, root: Path | None = None,
                       backend: str = "compiled") -> Split:
     """The split :func:`analyze` recommends for ``method`` at ``step``, cached on disk.
@@ -250,18 +258,22 @@ def recommended_split(system: System, method: str | Method, step: float, root: P
     The cache file ``<root>/splits/<model>-<fingerprint>.json`` (root: the build folder,
     ``$SYMDAE_GENERATED`` or ``./generated``) holds the chosen strategy, its options and the
     reason; the split itself is rebuilt from them (cheap).  An unreadable cache is ignored.
+    Only splits the backend can run are candidates (:func:`runnable_candidates`).
     """
     m = method if isinstance(method, Method) else get_method(method)
     folder = (root or default_root()) / "splits"
     path = folder / f"{system.name}-{_fingerprint(system, m, step)}.json"
+    candidates = runnable_candidates(system, backend)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
+        if data["name"] not in candidates:
+            raise KeyError(data["name"])  # chosen for a backend that can run it: choose again
         split = make_split(system, data["name"])
         log.info("cached split choice %s for %s at h = %g", data["name"], m.name, step)
         return Split(split.name, split.S, data["reason"], data.get("h_max"), split.tracking)
     except (OSError, ValueError, KeyError, TypeError):
         pass
-    analysis = analyze(system, m, step, backend=backend)
+    analysis = analyze(system, m, step, candidates=candidates, backend=backend)
     c = analysis.chosen_candidate
     split = Split(c.split.name, c.split.S, f"{CHOSEN_BY_ANALYSIS}: {analysis.reason}", c.h_max, c.split.tracking)
     try:

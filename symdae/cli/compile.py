@@ -25,7 +25,7 @@ def run_compile(args: argparse.Namespace) -> int:
     plan = make_plan(system, resolve_split(system, options.method, args.split, options.step), options)
     t0 = time.perf_counter()
     # The build depends on the model only; method, step and split are run-time data (not in its manifest).
-    build = build_library(system, plan.structure)
+    build = build_library(system, plan.structure, force=args.force)
     dt = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"folder": str(build.folder), "library": str(build.library), "reused": build.reused, "seconds": dt, "hash": build.manifest["hash"]}, indent=2))
@@ -80,6 +80,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_model_args(p)
     _method_args(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.add_argument("--force", action="store_true", help="compile even a model whose generated functions are above the "
+                   "size limit (symdae.codegen.limits: about ten minutes of gcc -O3)")
     p.set_defaults(func=run_compile)
     p = sub.add_parser("export", help="write a self-contained C bundle (model, stepper, baked coefficients, main.c, Makefile)",
                        description="Write a C bundle that builds with 'make' using only a C compiler and libm.")

@@ -145,7 +145,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--every", type=positive_int, default=1, help="store every k-th grid point (default 1)")
     p.add_argument("--force", action="store_true",
                    help=f"run even above the limits of {MAX_STEPS:.0e} steps and {MAX_STORED_BYTES / 2**30:g} GiB "
-                   "of stored output")
+                   "of stored output, of the available memory for the split's coefficients, and of the size of the "
+                   "generated code")
     p.add_argument("--out", help="write t and the --vars (default: all states and outputs) to a .csv or .npz file "
                    "(its folder must exist)")
     p.add_argument("--plot", help="write a .png, .pdf or .svg plot of the --vars (default: the first 8 states), "

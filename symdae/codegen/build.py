@@ -47,6 +47,7 @@ from symdae.structure import Structure, output_structure
 from symdae.codegen.cc import CFLAGS, DEFAULT_OPT, compile_shared, compiler, compiler_id, has_compiler, optimisation
 from symdae.codegen.emit import model_sources, stepper_sources
 from symdae.codegen.functions import model_functions
+from symdae.codegen.limits import check_instructions
 from symdae.codegen.units import UNIT_INSTRUCTIONS, model_units
 from symdae.errors import BuildError
 from symdae.fileio import default_mode
@@ -114,16 +115,19 @@ class Sources:
 
 
 def library_sources(system: System, structure: Structure | None = None,
-                    unit_instructions: int = UNIT_INSTRUCTIONS) -> Sources:
+                    unit_instructions: int = UNIT_INSTRUCTIONS, force: bool = False) -> Sources:
     """All C sources of the model library (model units, table, stepper) and their flags:
     a generated unit gets :func:`~symdae.codegen.cc.optimisation` of its size, the rest
     :data:`~symdae.codegen.cc.DEFAULT_OPT`.
 
     ``unit_instructions`` is the unit size of :func:`~symdae.codegen.units.model_units`
     (``0``: one unit per function; a huge value: one unit for all).  The sources do not
-    depend on the parameter values (see the module docstring)."""
+    depend on the parameter values (see the module docstring).  A model whose functions are
+    too large to compile is refused first (:func:`~symdae.codegen.limits.check_instructions`;
+    ``force`` lifts it)."""
     st = structure or output_structure(system)
     fns = model_functions(system, st)
+    check_instructions(system, fns, force)
     units = model_units(system.name, fns.all(), unit_instructions)
     files = {**model_sources(system, fns, units), **stepper_sources()}
     flags = {name: DEFAULT_OPT for name in files if name.endswith(".c")}
@@ -133,27 +137,28 @@ def library_sources(system: System, structure: Structure | None = None,
     return Sources(files, flags, described)
 
 
-def generate(system: System, structure: Structure | None = None) -> dict[str, str]:
+def generate(system: System, structure: Structure | None = None, force: bool = False) -> dict[str, str]:
     """All C sources of the model library by file name (:func:`library_sources`)."""
-    return library_sources(system, structure).files
+    return library_sources(system, structure, force=force).files
 
 
 _GENERATED: weakref.WeakKeyDictionary[Equations, dict[tuple, tuple[Sources, str]]] = weakref.WeakKeyDictionary()
 
 
-def _generated(system: System, structure: Structure | None, cc_id: str, unit_instructions: int) -> tuple[Sources, str]:
+def _generated(system: System, structure: Structure | None, cc_id: str, unit_instructions: int,
+               force: bool) -> tuple[Sources, str]:
     """:func:`library_sources` and the :func:`content_hash`, once per equations, model name,
     structure, compiler and unit size in this process."""
     per_equations = _GENERATED.setdefault(system.equations, {})
     key = (system.name, structure, cc_id, unit_instructions)
     if key not in per_equations:
-        sources = library_sources(system, structure, unit_instructions)
+        sources = library_sources(system, structure, unit_instructions, force)
         per_equations[key] = (sources, content_hash(sources.files, cc_id, CFLAGS, sources.unit_flags))
     return per_equations[key]
 
 
 def build_library(system: System, structure: Structure | None = None, root: Path | None = None,
-                  unit_instructions: int = UNIT_INSTRUCTIONS) -> Build:
+                  unit_instructions: int = UNIT_INSTRUCTIONS, force: bool = False) -> Build:
     """Generate and compile (or reuse) the shared library of a system.
 
     ``unit_instructions``: the size of the translation units (:func:`library_sources`).
@@ -162,6 +167,9 @@ def build_library(system: System, structure: Structure | None = None, root: Path
     ------
     BuildError
         If the compiler is missing or fails (its stderr is in the message).
+    LimitError
+        If a generated function is too large to compile (:mod:`symdae.codegen.limits`;
+        ``force`` lifts it).
     """
     cc = compiler()
     if shutil.which(cc[0]) is None:
@@ -170,7 +178,7 @@ def build_library(system: System, structure: Structure | None = None, root: Path
     root.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     cc_id = compiler_id(cc)
-    sources, digest = _generated(system, structure, cc_id, unit_instructions)
+    sources, digest = _generated(system, structure, cc_id, unit_instructions, force)
     final = root / f"{system.name}-{digest[:16]}"
     if _valid(final, digest):
         log.info("build %s is up to date (hash %s)", final, digest[:16])

@@ -18,6 +18,7 @@ from symdae.codegen.build import Build, build_library, has_compiler
 from symdae.errors import SymdaeError
 from symdae.model.system import System
 from symdae.runtime import compiled, reference
+from symdae.runtime.guards import check_stack
 from symdae.runtime.plan import Plan, RawResult
 from symdae.structure import Structure
 
@@ -74,28 +75,41 @@ def check_backend(backend: str) -> str:
     return backend
 
 
-def prepare(system: System, structure: Structure, backend: str = "compiled") -> Backend:
+def resolved(backend: str) -> str:
+    """The backend that runs for ``backend``: itself, or ``"python"`` for ``"compiled"`` when
+    no C compiler exists (:func:`prepare` warns about that)."""
+    check_backend(backend)
+    return "python" if backend == "compiled" and not has_compiler() else backend
+
+
+def prepare(system: System, structure: Structure, backend: str = "compiled", force: bool = False) -> Backend:
     """Build (or reuse) what ``backend`` needs for ``system``; one library serves every
     parameter set, method, step and split of its equations.
+
+    ``force`` lifts the size limit of the generated code (:mod:`symdae.codegen.limits`).
 
     Raises
     ------
     BuildError
         The generated C did not compile.
+    LimitError
+        The generated code would be too large to compile, or the compiled stepper would
+        overflow the C stack (:func:`~symdae.runtime.guards.check_stack`), before any building.
     """
-    check_backend(backend)
-    if backend == "compiled" and not has_compiler():
+    name = resolved(backend)
+    if name != backend:
         log.warning("no C compiler found (set CC or install gcc): using the python reference backend")
-        backend = "python"
-    if backend == "python":
+    if name == "python":
         return Backend("python", None, 0.0)
+    check_stack(system)
     start = time.perf_counter()
-    build = build_library(system, structure)
+    build = build_library(system, structure, force=force)
     return Backend("compiled", build, time.perf_counter() - start)
 
 
-def run(plan: Plan, backend: str = "compiled", progress: Callable[[int, int], None] | None = None) -> BackendRun:
-    """Integrate ``plan`` with ``backend`` (``"compiled"`` or ``"python"``).
+def run(plan: Plan, backend: str = "compiled", progress: Callable[[int, int], None] | None = None,
+        force: bool = False) -> BackendRun:
+    """Integrate ``plan`` with ``backend`` (``"compiled"`` or ``"python"``); ``force`` as in :func:`prepare`.
 
     Raises
     ------
@@ -104,5 +118,5 @@ def run(plan: Plan, backend: str = "compiled", progress: Callable[[int, int], No
     BuildError
         The generated C did not compile.
     """
-    ready = prepare(plan.system, plan.structure, backend)
+    ready = prepare(plan.system, plan.structure, backend, force)
     return BackendRun(ready.run(plan, progress), ready.name, ready.prepare_s)

@@ -7,14 +7,12 @@ point as float64.
 
 from __future__ import annotations
 
-from symdae.errors import LimitError
+from symdae.errors import FORCE_HINT, LimitError
 
 #: Most steps a run may take without ``force``.
 MAX_STEPS = 10**9
 #: Most bytes of stored output (``t``, ``x`` and ``y`` on the stored grid) without ``force``.
 MAX_STORED_BYTES = 2 * 1024**3
-
-_FORCE = "or pass --force (Python: force=True)"
 
 
 def stored_rows(n_steps: int, every: int) -> int:
@@ -22,7 +20,8 @@ def stored_rows(n_steps: int, every: int) -> int:
     return n_steps // every + 1 + (1 if n_steps % every else 0)
 
 
-def _bytes(n: float) -> str:
+def format_bytes(n: float) -> str:
+    """``n`` bytes in binary units (``1.5 GiB``)."""
     units = ("B", "KiB", "MiB", "GiB", "TiB", "PiB")
     k = 0
     while n >= 1024 and k < len(units) - 1:
@@ -53,13 +52,13 @@ def check_run_size(n_steps: int, every: int, n_x: int, n_y: int, force: bool = F
         return
     if n_steps > MAX_STEPS:
         raise LimitError(f"run of {n_steps:.3g} steps exceeds the limit of {MAX_STEPS:.0e} steps: "
-                         f"use a larger --step or an earlier --until, {_FORCE}")
+                         f"use a larger --step or an earlier --until, {FORCE_HINT}")
     rows = stored_rows(n_steps, every)
     size = rows * (n_x + n_y + 1) * 8
     if size > MAX_STORED_BYTES:
-        raise LimitError(f"stored output of {_bytes(size)} ({rows:.3g} points x {n_x + n_y + 1} columns) exceeds the "
-                         f"limit of {_bytes(MAX_STORED_BYTES)}: store fewer points with a larger --every (now {every}), "
-                         f"a larger --step or an earlier --until, {_FORCE}")
+        raise LimitError(f"stored output of {format_bytes(size)} ({rows:.3g} points x {n_x + n_y + 1} columns) exceeds the "
+                         f"limit of {format_bytes(MAX_STORED_BYTES)}: store fewer points with a larger --every (now {every}), "
+                         f"a larger --step or an earlier --until, {FORCE_HINT}")
 
 
 def check_input_table(n_rows: int, n_u: int, force: bool = False) -> None:
@@ -73,6 +72,6 @@ def check_input_table(n_rows: int, n_u: int, force: bool = False) -> None:
     """
     size = n_rows * (n_u + 1) * 8
     if not force and size > MAX_STORED_BYTES:
-        raise LimitError(f"the table of driven inputs at the stage times needs {_bytes(size)} ({n_rows:.3g} times x "
-                         f"{n_u + 1} columns), above the limit of {_bytes(MAX_STORED_BYTES)}: use a larger --step or an "
-                         f"earlier --until, {_FORCE}")
+        raise LimitError(f"the table of driven inputs at the stage times needs {format_bytes(size)} ({n_rows:.3g} times x "
+                         f"{n_u + 1} columns), above the limit of {format_bytes(MAX_STORED_BYTES)}: use a larger --step or an "
+                         f"earlier --until, {FORCE_HINT}")

@@ -202,12 +202,51 @@ STRATEGIES: Mapping[str, Callable[..., Split]] = {
     "dominant": split_dominant,
 }
 
+#: The strategies whose ``S`` follows the solution (:mod:`symdae.splits.tracking`).
+FOLLOWING: Sequence[str] = ("relinearised", "dominant")
+
 #: The strategies the analysis compares, in order of preference among equals (cheaper first).
 CANDIDATES: Sequence[str] = ("none", "declared", "structural", "column", "block", "full", "dominant", "relinearised")
 
 
+def user_split(system: System, S: object) -> Split:
+    """A caller's matrix as the split ``user``, checked against the system: an ``n_x x n_x``
+    matrix of finite numbers (rows and columns in the order of ``system.x_names``).
+
+    Raises
+    ------
+    SplitError
+        Naming the model and the shape or the first non-finite entry, and what to give instead.
+    """
+    where = f"{system.source}: the S given for model '{system.name}'"
+    try:
+        M = np.array(S, dtype=float)
+    except (TypeError, ValueError):
+        raise SplitError(f"{where} is not a matrix of numbers: give an n_x x n_x array or a split name "
+                         f"({', '.join(STRATEGIES)})") from None
+    n = system.n_x
+    if M.shape != (n, n):
+        raise SplitError(f"{where} has shape {M.shape}, but the model has n_x = {n} states: give a {n} x {n} matrix "
+                         "(rows and columns in the order of the states) or a split name")
+    bad = np.argwhere(~np.isfinite(M))
+    if bad.size:
+        i, j = (int(k) for k in bad[0])
+        raise SplitError(f"{where} has the non-finite entry S[{i}, {j}] = {M[i, j]} (row {system.x_names[i]}, column "
+                         f"{system.x_names[j]}): give finite entries")
+    return Split("user", M, "given by the caller")
+
+
+def _fits(system: System, split: Split) -> Split:
+    """``split`` if its ``S`` is ``n_x x n_x`` for the system, else a :class:`SplitError` naming the model."""
+    if split.S.shape != (system.n_x, system.n_x):
+        raise SplitError(f"{system.source}: split '{split.name}' has S of shape {split.S.shape}, but model "
+                         f"'{system.name}' has n_x = {system.n_x} states: build the split for this model")
+    return split
+
+
 def make_split(system: System, strategy: str | Split | np.ndarray, **options: object) -> Split:
-    """Build a split by strategy name (or pass through a :class:`Split` / a matrix).
+    """Build a split by strategy name (or pass through a :class:`Split` / a matrix, checked
+    against the system: :func:`user_split`).
 
     Options (each strategy uses those it needs): ``stiff_param`` (``column``), ``t``/``x``
     (linearisation point of the Jacobian-based splits), ``update_every`` and ``rank``
@@ -216,17 +255,16 @@ def make_split(system: System, strategy: str | Split | np.ndarray, **options: ob
     Raises
     ------
     SplitError
-        Unknown strategy, unknown stiffness parameter, or a matrix of the wrong size.
+        Unknown strategy, unknown stiffness parameter, or a matrix of the wrong size or
+        with non-finite entries.
     """
     if isinstance(strategy, Split):
-        return strategy
-    if isinstance(strategy, np.ndarray):
-        return Split("user", strategy, "given by the caller")
+        return _fits(system, strategy)
+    if not isinstance(strategy, str):
+        return user_split(system, strategy)
     fn = STRATEGIES.get(strategy)
     if fn is None:
         raise SplitError(f"unknown split strategy '{strategy}' (choose from: {', '.join(STRATEGIES)})")
-    split = fn(system, **options)
-    if split.S.shape != (system.n_x, system.n_x):
-        raise SplitError(f"split '{split.name}': S is {split.S.shape}, the system has n_x = {system.n_x}")
+    split = _fits(system, fn(system, **options))
     log.info("split %s: %s", split.name, split.reason)
     return split

@@ -1,0 +1,93 @@
+"""Size limit of the generated C, checked before any C is generated or compiled.
+
+The build compiles every generated model function into one C file with ``gcc -O3``
+(:data:`symdae.codegen.build.CFLAGS`), whose time grows much faster than linearly with the
+size of one function: a model whose expression tree is too large would compile for hours
+before failing or being killed.  :func:`check_instructions` refuses it at once, from the
+CasADi instruction counts (``Function.n_instructions()``, cheap) of the functions
+:func:`~symdae.codegen.functions.model_functions` builds, naming the largest one and
+what it computes.  ``force=True`` (``--force``) lifts the limit.
+
+This lives in :mod:`symdae.codegen` (not :mod:`symdae.runtime.limits`) because it reads the
+code generator's own value, :class:`~symdae.codegen.functions.ModelFunctions`, and the build
+calls it: codegen never imports the runtime.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import casadi as ca
+
+from symdae.codegen.functions import ModelFunctions
+from symdae.errors import FORCE_HINT, LimitError
+from symdae.model.system import System
+
+#: Most CasADi instructions of one generated function without ``force``.
+#:
+#: Measured with ``gcc 12.2 -O3`` (the build's flags) on this project's 2-core build
+#: machine, compiling only the generated ``<model>_model.c`` (script and numbers in
+#: ``benchmarks/compile_limit.py``):
+#:
+#: ==================================  ============  ===========
+#: model (largest function)            instructions  gcc -O3
+#: ==================================  ============  ===========
+#: synthetic sum of sines, K = 400     4 030         0.9 s
+#: 100 outputs (dense g_y), jacobians  10 506        15 s
+#: ==================================  ============  ===========
+MAX_INSTRUCTIONS = 80_000
+
+
+def _names(system: System, indices: tuple[int, ...]) -> str:
+    """The first output names of a phase, for a message."""
+    names = [system.y_names[i] for i in indices[:3]]
+    return ", ".join(names) + (f", ... ({len(indices)} outputs)" if len(indices) > 3 else "")
+
+
+def described(system: System, fns: ModelFunctions) -> Iterator[tuple[ca.Function, str, str]]:
+    """Every generated function with what it computes and what to change to make it smaller."""
+    split = "split the expression into intermediate outputs (y = ...) or submodels"
+    yield fns.f, "the right-hand side f", split
+    if fns.jacobians is not None:
+        yield (fns.jacobians, f"the dense partial Jacobians f_x, f_y, g_x, g_y ({system.n_x + system.n_y} x "
+               f"{system.n_x + system.n_y} entries, for the splits that follow the solution)",
+               "use fewer outputs (n_y)")
+    for k, ph in enumerate(fns.phases):
+        outputs = _names(system, ph.indices)
+        if not ph.loop:
+            yield ph.eval, f"the direct outputs of output phase {k} ({outputs})", split
+            continue
+        loop = f"algebraic loop {k} ({outputs})"
+        smaller = "make the loop smaller (fewer outputs that depend on each other) or " + split
+        yield ph.eval, f"the residual g_L of {loop}", smaller
+        yield ph.jac, f"the Jacobian dg_L/dy_L of {loop}", smaller
+        if ph.solve is not None:
+            yield ph.solve, f"the exact Newton step of {loop}", smaller
+
+
+def check_instructions(system: System, fns: ModelFunctions, force: bool = False) -> None:
+    """Refuse to generate C from a function above :data:`MAX_INSTRUCTIONS` instructions.
+
+    Parameters
+    ----------
+    system
+        The model (its source file and name go into the message).
+    fns
+        Its generated functions.
+    force
+        Skip the check.
+
+    Raises
+    ------
+    LimitError
+        Naming the model file, the largest function and what it computes, its instruction
+        count, the limit and what to change.
+    """
+    if force:
+        return
+    fn, what, change = max(described(system, fns), key=lambda d: d[0].n_instructions())
+    n = fn.n_instructions()
+    if n > MAX_INSTRUCTIONS:
+        raise LimitError(f"{system.source}: model '{system.name}' is too large to compile: its generated function "
+                         f"{fn.name()} ({what}) has {n} instructions, above the limit of {MAX_INSTRUCTIONS} (about ten "
+                         f"minutes of gcc -O3); {change}, {FORCE_HINT}")

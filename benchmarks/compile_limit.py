@@ -26,8 +26,8 @@ import time
 from pathlib import Path
 
 import casadi as ca
-
 import common
+
 from symdae.codegen.build import CFLAGS, compiler
 from symdae.codegen.emit import model_sources, stepper_sources
 from symdae.codegen.functions import model_functions

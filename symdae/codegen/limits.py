@@ -49,9 +49,9 @@ def described(system: System, fns: ModelFunctions) -> Iterator[tuple[ca.Function
     split = "split the expression into intermediate outputs (y = ...) or submodels"
     yield fns.f, "the right-hand side f", split
     if fns.jacobians is not None:
-        yield (fns.jacobians, f"the dense partial Jacobians f_x, f_y, g_x, g_y ({system.n_x + system.n_y} x "
-               f"{system.n_x + system.n_y} entries, for the splits that follow the solution)",
-               "use fewer outputs (n_y)")
+        n = system.n_x + system.n_y
+        what = f"the dense partial Jacobians f_x, f_y, g_x, g_y ({n} x {n} entries, for the splits that follow the solution)"
+        yield fns.jacobians, what, "use fewer outputs (n_y)"
     for k, ph in enumerate(fns.phases):
         outputs = _names(system, ph.indices)
         if not ph.loop:

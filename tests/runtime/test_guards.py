@@ -119,7 +119,7 @@ def _plan(system, split: str, **options):
 def test_coefficient_estimate_covers_what_the_compiled_backend_allocates() -> None:
     s = load(HEAT, n=30)
     plan = _plan(s, "structural")
-    lib = compiled._load(build_library(s, plan.structure).library)  # noqa: SLF001
+    lib = compiled._load(build_library(s, plan.structure).library)
     data = compiled.segment_coefficients(lib, plan, plan.segments[0])
     held = 8 * (data.blk_E.size + data.blk_A.size + data.blk_B.size + data.blk_D.size)
     est = guards.coefficient_bytes(plan, "compiled")

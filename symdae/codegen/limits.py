@@ -25,16 +25,31 @@ from symdae.model.system import System
 
 #: Most CasADi instructions of one generated function without ``force``.
 #:
-#: Measured with ``gcc 12.2 -O3`` (the build's flags) on this project's 2-core build
-#: machine, compiling only the generated ``<model>_model.c`` (script and numbers in
-#: ``benchmarks/compile_limit.py``):
+#: Measured with gcc 12.2 and the build's flags (``-O3 ...``, :data:`~symdae.codegen.build.CFLAGS`)
+#: on the 2-core build machine (Dec 2026, other work running), compiling only the generated
+#: ``<model>_model.c``; CPU seconds of the compiler (``benchmarks/compile_limit.py``
+#: ``sines:K=400 sines:K=1200 sines:K=2000 wide:n=100 wide:n=200 wide:n=280``):
 #:
-#: ==================================  ============  ===========
-#: model (largest function)            instructions  gcc -O3
-#: ==================================  ============  ===========
-#: synthetic sum of sines, K = 400     4 030         0.9 s
-#: 100 outputs (dense g_y), jacobians  10 506        15 s
-#: ==================================  ============  ===========
+#: ======================================  ================  ==================
+#: model: largest function                 instructions      gcc -O3
+#: ======================================  ================  ==================
+#: sum of K = 400 sines: jacobians         4 030             0.7 s
+#: sum of K = 1200 sines: jacobians        12 030            3.1 s
+#: sum of K = 2000 sines: jacobians        20 030            7.3 s
+#: heat rod, n = 1000: f                   6 033             6 s
+#: 100 direct outputs: jacobians           10 506            16 s
+#: 200 direct outputs: jacobians           41 006            3 min wall, loaded
+#: 280 direct outputs: jacobians           79 806            8 to 11 min [*]
+#: ======================================  ================  ==================
+#:
+#: [*] at least 7.7 min of compiler CPU time (the compile outlived the script's timeout on
+#: the loaded machine and was last seen at 7.7 min), at most 11.3 min (its CPU share since).
+#:
+#: The dense, mostly constant partial Jacobians are the slowest kind per instruction, and
+#: their time grows about as ``n^1.8``; the limit is where they take about ten minutes.  The
+#: largest shipped models stay well below it (elastic rotor, 4 blades x 500 modes, 4014
+#: states: 38 137 instructions in its loop's exact Newton step).  One function is limited,
+#: not their sum: the growth within one function is what turns minutes into hours.
 MAX_INSTRUCTIONS = 80_000
 
 

@@ -5,9 +5,9 @@ Three requests fail late or crash when nothing checks them first:
 * :func:`check_stack`: the compiled stepper keeps its scratch memory ``sd_work``
   (sd_stepper.h) on the C stack of ``sd_run`` and ``sd_initial_outputs``.  It holds an
   ``n_y x n_y`` matrix of doubles, so a model with about a thousand outputs overflows the
-  default 8 MiB stack and kills the process with a segmentation fault (measured: 2 x 65
-  states, 1500 outputs).  Refused before the build; the stack limit is the process's
-  (``ulimit -s``).  ``force`` does not lift it: the run would crash.
+  default 8 MiB stack and kills the process with a segmentation fault (measured with 65
+  states: 1050 or 1500 direct outputs crash, 950 run).  Refused before the build; the stack
+  limit is the process's (``ulimit -s``).  ``force`` does not lift it: the run would crash.
 * :func:`check_memory`: the coefficients of the dense blocks of ``S`` take
   ``n_entry sum_b m_b^2`` doubles in the compiled backend (the blocks of the split's ``S``)
   and ``n_entry n_x^2`` in the reference backend (dense ``n_x x n_x`` matrices for the whole
@@ -20,6 +20,7 @@ Three requests fail late or crash when nothing checks them first:
 
 from __future__ import annotations
 
+import math
 import os
 import resource
 
@@ -61,14 +62,15 @@ def check_stack(system: System) -> None:
     LimitError
         Naming the model, the stack it needs, the limit and what to change.
     """
-    need = stepper_stack_bytes(system.n_x, system.n_y, system.n_u)
+    need = stepper_stack_bytes(system.n_x, system.n_y, system.n_u) + STACK_RESERVE
     limit = stack_limit()
-    if need + STACK_RESERVE > limit:
+    if need > limit:
+        suggested_kib = 2 * 1024 * math.ceil(need / 2**20)  # twice the need, in whole MiB
         raise LimitError(f"{system.source}: the compiled stepper of model '{system.name}' needs at least "
                          f"{format_bytes(need)} of C stack for its n_y = {system.n_y} outputs (an n_y x n_y matrix), "
-                         f"more than the stack limit of {format_bytes(limit)} leaves: raise the limit (e.g. 'ulimit -s "
-                         f"{-(-(need + STACK_RESERVE) // 1024 // 1024) * 2048}' or 'ulimit -s unlimited') or use "
-                         "--backend python (Python: backend='python')")
+                         f"more than the stack limit of {format_bytes(limit)}: raise the limit before starting Python "
+                         f"(e.g. 'ulimit -s {suggested_kib}' or 'ulimit -s unlimited') or use --backend python "
+                         "(Python: backend='python')")
 
 
 def available_memory() -> float:

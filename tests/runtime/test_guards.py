@@ -84,31 +84,40 @@ def test_too_many_outputs_for_the_stack_are_refused_before_the_build(wide: Path,
     np.testing.assert_allclose(sol.y[-1, -1], (1 + 1499 / 1500) * np.exp(-0.05), rtol=1e-6)
 
 
-def test_the_refused_size_really_crashes_and_the_accepted_one_runs(wide: Path, tmp_path: Path) -> None:
-    """Without the guard the compiled stepper dies of a stack overflow (SIGSEGV) at n_y = 1500 on
-    an 8 MiB stack; n_y = 900 (accepted) runs.  Called below the guard, in a child process."""
+def test_the_refused_size_really_crashes_and_the_suggested_stack_runs_it(wide: Path) -> None:
+    """Below the guard (called directly, in a child process) the compiled stepper dies of a
+    stack overflow (SIGSEGV) at n_y = 1500 on an 8 MiB stack; n_y = 900 (accepted) runs, and so
+    does n_y = 1500 under the 'ulimit -s' the message suggests."""
     script = (
         "import sys\n"
         "from symdae.codegen.build import build_library\n"
+        "from symdae.errors import LimitError\n"
         "from symdae.model.loader import load\n"
         "from symdae.runtime import backends, guards\n"
         "from symdae.runtime.plan import RunOptions, make_plan\n"
         "from symdae.splits import make_split\n"
         "s = load(sys.argv[1], n=int(sys.argv[2]))\n"
         "plan = make_plan(s, make_split(s, 'none'), RunOptions('heerk4', 0.01, 0.05))\n"
-        "print('refused' if guards.stepper_stack_bytes(s.n_x, s.n_y, 0) + guards.STACK_RESERVE > 8 * 2**20 else 'accepted')\n"
+        "try:\n"
+        "    guards.check_stack(s)\n"
+        "    print('accepted')\n"
+        "except LimitError as exc:\n"
+        "    print('refused', str(exc).split(\"'ulimit -s \")[1].split(\"'\")[0])\n"
         "sys.stdout.flush()\n"
         "backends.Backend('compiled', build_library(s, plan.structure), 0.0).run(plan)\n"
         "print('ran')\n"
     )
-    outcome = {}
-    for n in (900, 1500):
-        # A new stack limit applies to a new process: set it, then exec the interpreter.
-        proc = subprocess.run(["/bin/sh", "-c", f"ulimit -s 8192 && exec {sys.executable} -c \"$0\" \"$@\"", script,
+
+    def run(n: int, stack_kib: int) -> tuple[int, list[str]]:
+        # A stack limit applies to a new process: set it in a shell, then exec the interpreter.
+        proc = subprocess.run(["/bin/sh", "-c", f'ulimit -s {stack_kib} && exec "{sys.executable}" -c "$0" "$@"', script,
                                str(wide), str(n)], capture_output=True, text=True, timeout=600, check=False)
-        outcome[n] = (proc.returncode, proc.stdout.split())
-    assert outcome[900] == (0, ["accepted", "ran"])
-    assert outcome[1500][1] == ["refused"] and outcome[1500][0] != 0
+        return proc.returncode, proc.stdout.split()
+
+    assert run(900, 8192) == (0, ["accepted", "ran"])
+    code, out = run(1500, 8192)
+    assert out[0] == "refused" and code != 0 and "ran" not in out
+    assert run(1500, int(out[1])) == (0, ["accepted", "ran"])
 
 
 # ------------------------------------------------------------------------- coefficients

@@ -1,9 +1,9 @@
 """Compile time of the generated C against the size of its largest function (issue 15).
 
 The measurement behind :data:`symdae.codegen.limits.MAX_INSTRUCTIONS`: for models of
-increasing size, the CasADi instruction counts of the generated functions and the CPU time
-of ``cc`` with the build's flags (:data:`symdae.codegen.build.CFLAGS`) compiling only the
-generated ``<model>_model.c`` (the stepper sources are a constant few seconds).
+increasing size, the CPU time of ``cc`` compiling the translation unit that holds the
+largest generated function, with the build's flags for that unit
+(:data:`symdae.codegen.cc.CFLAGS` and :func:`symdae.codegen.cc.optimisation`).
 
 Models: ``sines`` (4 states whose right-hand side is a sum of ``K`` sines, no common
 subexpressions: the partial Jacobians are the largest function), ``wide`` (2 states and
@@ -28,15 +28,13 @@ from pathlib import Path
 import casadi as ca
 import common
 
-from symdae.codegen.build import CFLAGS, compiler
-from symdae.codegen.emit import model_sources, stepper_sources
-from symdae.codegen.functions import model_functions
+from symdae.codegen.build import library_sources
+from symdae.codegen.cc import CFLAGS, compiler
 from symdae.model.builder import ModelBuilder
 from symdae.model.loader import load
 from symdae.model.system import System
-from symdae.structure import output_structure
 
-DEFAULT = ("sines:K=400", "sines:K=1200", "sines:K=2000", "wide:n=100", "wide:n=200", "models/heat.py:n=1000",
+DEFAULT = ("sines:K=2000", "sines:K=6000", "wide:n=100", "wide:n=200", "wide:n=280", "models/heat.py:n=1000",
            "models/elastic_rotor.py:modes=125")
 #: Seconds after which one compilation is abandoned.
 TIMEOUT_S = 3600
@@ -77,23 +75,24 @@ def system_of(spec: str) -> System:
 
 
 def measure(spec: str, folder: Path) -> dict:
-    """Instruction counts and the compiler's CPU seconds for one model."""
+    """Instruction counts and the compiler's CPU seconds on the unit of the largest function."""
     system = system_of(spec)
-    fns = model_functions(system, output_structure(system))
-    counts = {fn.name(): fn.n_instructions() for fn in fns.all()}
-    for name, text in {**model_sources(system, fns), **stepper_sources()}.items():
+    sources = library_sources(system, force=True)
+    for name, text in sources.files.items():
         (folder / name).write_text(text)
+    unit = max(sources.units, key=lambda f: sources.units[f]["instructions"])
+    flags = sources.unit_flags[unit]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    cmd = [*compiler(), *CFLAGS, "-c", str(folder / f"{system.name}_model.c"), "-o", str(folder / "model.o")]
+    cmd = [*compiler(), *CFLAGS, *flags, "-c", str(folder / unit), "-o", str(folder / "unit.o")]
     try:
         ok = subprocess.run(cmd, capture_output=True, timeout=TIMEOUT_S, check=False).returncode == 0
     except subprocess.TimeoutExpired:
         ok = False
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    largest = max(counts, key=counts.get)
-    return {"model": spec, "n_x": system.n_x, "n_y": system.n_y, "largest": largest, "instructions": counts[largest],
-            "total": sum(counts.values()), "cpu_s": after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
+    return {"model": spec, "n_x": system.n_x, "n_y": system.n_y, "unit": unit,
+            "functions": sources.units[unit]["functions"], "instructions": sources.units[unit]["instructions"],
+            "flags": " ".join(flags), "cpu_s": after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
             "wall_s": time.perf_counter() - start, "ok": ok}
 
 
@@ -103,10 +102,10 @@ def main(specs: list[str]) -> None:
         for spec in specs or DEFAULT:
             r = measure(spec, Path(tmp))
             rows.append(r)
-            print(f"{r['model']}: {r['largest']} {r['instructions']} instructions, cc {r['cpu_s']:.1f} s CPU", flush=True)
-    print(common.markdown_table(["model", "n_x", "n_y", "largest function", "instructions", "all functions", "cc CPU s", "ok"],
-                                [[r["model"], r["n_x"], r["n_y"], r["largest"], r["instructions"], r["total"], r["cpu_s"], str(r["ok"])]
-                                 for r in rows]))
+            print(f"{r['model']}: {r['unit']} {r['instructions']} instructions, cc {r['cpu_s']:.1f} s CPU", flush=True)
+    print(common.markdown_table(["model", "n_x", "n_y", "functions of the unit", "instructions", "flags", "cc CPU s", "ok"],
+                                [[r["model"], r["n_x"], r["n_y"], ", ".join(r["functions"]), r["instructions"], r["flags"],
+                                  r["cpu_s"], str(r["ok"])] for r in rows]))
     print(common.machine_line())
     common.write_json(Path(__file__).parent / "data" / "compile_limit.json", {"machine": common.machine(), "rows": rows})
 

@@ -81,7 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     _method_args(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--force", action="store_true", help="compile even a model whose generated functions are above the "
-                   "size limit (symdae.codegen.limits: about ten minutes of gcc -O3)")
+                   "size limit (symdae.codegen.limits: about ten minutes of compiling)")
     p.set_defaults(func=run_compile)
     p = sub.add_parser("export", help="write a self-contained C bundle (model, stepper, baked coefficients, main.c, Makefile)",
                        description="Write a C bundle that builds with 'make' using only a C compiler and libm.")

@@ -1,12 +1,12 @@
 """Size limit of the generated C, checked before any C is generated or compiled.
 
-The build compiles every generated model function into one C file with ``gcc -O3``
-(:data:`symdae.codegen.build.CFLAGS`), whose time grows much faster than linearly with the
-size of one function: a model whose expression tree is too large would compile for hours
-before failing or being killed.  :func:`check_instructions` refuses it at once, from the
-CasADi instruction counts (``Function.n_instructions()``, cheap) of the functions
-:func:`~symdae.codegen.functions.model_functions` builds, naming the largest one and
-what it computes.  ``force=True`` (``--force``) lifts the limit.
+The build compiles the generated model functions in translation units
+(:mod:`symdae.codegen.units`, :mod:`symdae.codegen.cc`), and the compile time of a unit grows
+about as the square of the size of its largest function: a model whose expression tree is
+too large would compile for hours before failing or being killed.  :func:`check_instructions`
+refuses it at once, from the CasADi instruction counts (``Function.n_instructions()``,
+cheap) of the functions :func:`~symdae.codegen.functions.model_functions` builds, naming
+the largest one and what it computes.  ``force=True`` (``--force``) lifts the limit.
 
 This lives in :mod:`symdae.codegen` (not :mod:`symdae.runtime.limits`) because it reads the
 code generator's own value, :class:`~symdae.codegen.functions.ModelFunctions`, and the build
@@ -25,32 +25,31 @@ from symdae.model.system import System
 
 #: Most CasADi instructions of one generated function without ``force``.
 #:
-#: Measured with gcc 12.2 and the build's flags (``-O3 ...``, :data:`~symdae.codegen.build.CFLAGS`)
-#: on the 2-core build machine (Dec 2026, other work running), compiling only the generated
-#: ``<model>_model.c``; CPU seconds of the compiler (``benchmarks/compile_limit.py``
-#: ``sines:K=400 sines:K=1200 sines:K=2000 wide:n=100 wide:n=200 wide:n=280``):
+#: Measured with gcc 12.2 on the 2-core build machine (Dec 2026, other work running): CPU
+#: seconds of the compiler on the translation unit that holds the largest function, with the
+#: build's flags for it (:data:`~symdae.codegen.cc.CFLAGS` and
+#: :func:`~symdae.codegen.cc.optimisation`: ``-O1 -fno-thread-jumps`` from 8000 instructions),
+#: ``python benchmarks/compile_limit.py sines:K=2000 sines:K=6000 wide:n=100 wide:n=200 wide:n=280``:
 #:
-#: ======================================  ================  ==================
-#: model: largest function                 instructions      gcc -O3
-#: ======================================  ================  ==================
-#: sum of K = 400 sines: jacobians         4 030             0.7 s
-#: sum of K = 1200 sines: jacobians        12 030            3.1 s
-#: sum of K = 2000 sines: jacobians        20 030            7.3 s
-#: heat rod, n = 1000: f                   6 033             6 s
-#: 100 direct outputs: jacobians           10 506            16 s
-#: 200 direct outputs: jacobians           41 006            3 min wall, loaded
-#: 280 direct outputs: jacobians           79 806            8 to 11 min [*]
-#: ======================================  ================  ==================
+#: ======================================  ============  ===========
+#: model: largest function                 instructions  compile
+#: ======================================  ============  ===========
+#: sum of K = 2000 sines: jacobians        20 030        2.9 s
+#: sum of K = 6000 sines: jacobians        60 030        30 s
+#: 100 direct outputs: jacobians           10 506        4.9 s
+#: 200 direct outputs: jacobians           41 006        74 s
+#: 280 direct outputs: jacobians           79 806        265 s
+#: ======================================  ============  ===========
 #:
-#: [*] at least 7.7 min of compiler CPU time (the compile outlived the script's timeout on
-#: the loaded machine and was last seen at 7.7 min), at most 11.3 min (its CPU share since).
-#:
-#: The dense, mostly constant partial Jacobians are the slowest kind per instruction, and
-#: their time grows about as ``n^1.8``; the limit is where they take about ten minutes.  The
-#: largest shipped models stay well below it (elastic rotor, 4 blades x 500 modes, 4014
+#: The time grows about as the square of the instructions of one function at these flags
+#: (at ``-O3``, the flags before per-unit optimisation, the 280 outputs took 8 to 11 min).
+#: The dense, mostly constant partial Jacobians are the slowest kind per instruction; the
+#: limit is where they take about ten minutes (extrapolated from 265 s at 79 806: 122 000).
+#: The largest shipped models stay well below it (elastic rotor, 4 blades x 500 modes, 4014
 #: states: 38 137 instructions in its loop's exact Newton step).  One function is limited,
-#: not their sum: the growth within one function is what turns minutes into hours.
-MAX_INSTRUCTIONS = 80_000
+#: not their sum: the growth within one function is what turns minutes into hours, and the
+#: units are compiled in parallel.
+MAX_INSTRUCTIONS = 120_000
 
 
 def _names(system: System, indices: tuple[int, ...]) -> str:
@@ -105,4 +104,4 @@ def check_instructions(system: System, fns: ModelFunctions, force: bool = False)
     if n > MAX_INSTRUCTIONS:
         raise LimitError(f"{system.source}: model '{system.name}' is too large to compile: its generated function "
                          f"{fn.name()} ({what}) has {n} instructions, above the limit of {MAX_INSTRUCTIONS} (about ten "
-                         f"minutes of gcc -O3); {change}, {FORCE_HINT}")
+                         f"minutes of compiling); {change}, {FORCE_HINT}")

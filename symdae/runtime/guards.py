@@ -31,6 +31,7 @@ from symdae.model.system import System
 from symdae.runtime.coeff_table import pack_method
 from symdae.runtime.layout import TRACK_NX_MAX, block_coeffs_scratch, block_layout
 from symdae.runtime.limits import format_bytes
+from symdae.runtime.modal import split_blocks
 from symdae.runtime.plan import Plan
 
 #: Bytes of C stack kept for everything but ``sd_work`` (the interpreter's frames below the
@@ -91,25 +92,32 @@ def available_memory() -> float:
 
 def dense_blocks(plan: Plan, backend: str) -> tuple[np.ndarray, ...]:
     """The state index sets whose dense coefficient matrices a run forms: the dense blocks of the
-    constant ``S`` (compiled backend), or all states at once (reference backend)."""
+    constant ``S`` (compiled backend; its modal blocks keep ``n_entry m`` coefficients,
+    :mod:`symdae.runtime.modal`), or all states at once (reference backend)."""
     if backend == "python":
         return (np.arange(plan.system.n_x),)
-    return block_layout(plan.split.constant_S, plan.split.blocks()).dense
+    S = plan.split.constant_S
+    return block_layout(S, split_blocks(S, plan.split.blocks())[0]).dense
 
 
 def coefficient_bytes(plan: Plan, backend: str) -> int:
-    """Bytes of the coefficient arrays a run holds for its :func:`dense_blocks`.
+    """Bytes of the coefficient arrays a run holds.
 
-    ``n_entry sum_b m_b^2`` doubles per segment (an adaptive run also caches at least one
-    set); the compiled backend adds the scratch of ``sd_block_coeffs`` for the largest block.
+    ``n_entry sum_b m_b^2`` doubles per segment for the :func:`dense_blocks` (an adaptive run
+    also caches at least one set); the compiled backend adds the scratch of ``sd_block_coeffs``
+    for the largest block, and per modal block of ``m`` states its eigenvectors (``m^2``) and
+    ``n_entry m`` coefficients per segment.
     """
-    sizes = np.array([len(b) for b in dense_blocks(plan, backend)], dtype=np.int64)
-    if not sizes.size:
-        return 0
     tab = pack_method(plan.method)
     sets = len(plan.segments) + (plan.tolerance is not None)
-    scratch = 0 if backend == "python" else block_coeffs_scratch(tab, int(sizes.max()))
-    return 8 * (tab.n_entry * int(np.sum(sizes**2)) * sets + scratch)
+    sizes = np.array([len(b) for b in dense_blocks(plan, backend)], dtype=np.int64)
+    doubles = tab.n_entry * int(np.sum(sizes**2)) * sets
+    if backend != "python":
+        doubles += block_coeffs_scratch(tab, int(sizes.max(initial=1))) if sizes.size else 0
+        S = plan.split.constant_S
+        modal = np.array([len(b) for b in split_blocks(S, plan.split.blocks())[1]], dtype=np.int64)
+        doubles += int(np.sum(modal**2)) + tab.n_entry * int(np.sum(modal)) * sets
+    return 8 * doubles
 
 
 def _submodels(system: System, states: np.ndarray) -> str:

@@ -18,7 +18,7 @@ from symdae.structure import output_structure
 HEAT = "models/heat.py"
 
 #: Two states and ``n`` direct outputs: the dense partial Jacobians (generated for n_x <= 64)
-#: hold (n + 2)^2 entries, so n = 300 is about 91 000 instructions.
+#: hold (n + 2)^2 entries, so n = 400 is about 162 000 instructions.
 WIDE = '''
 from symdae.model.builder import ModelBuilder
 
@@ -65,7 +65,7 @@ def test_a_model_below_the_limit_passes() -> None:
 
 
 def test_too_large_a_function_is_refused_before_any_file_is_written(wide: Path, tmp_path: Path) -> None:
-    s = load(wide, n=300)
+    s = load(wide, n=400)
     fns = model_functions(s, output_structure(s))
     n = fns.jacobians.n_instructions()
     assert n > MAX_INSTRUCTIONS
@@ -82,16 +82,16 @@ def test_too_large_a_function_is_refused_before_any_file_is_written(wide: Path, 
 
 
 def test_force_lifts_the_limit(wide: Path) -> None:
-    s = load(wide, n=300)
+    s = load(wide, n=400)
     with pytest.raises(LimitError):
         generate(s)
     sources = generate(s, force=True)  # C is generated (not compiled: that would take the measured minutes)
-    assert "wide_jacobians" in sources["wide_model.c"]
+    assert any("int wide_jacobians(" in text for name, text in sources.items() if name.endswith(".c"))
 
 
 @pytest.mark.parametrize("command", ["simulate", "compile"])
 def test_cli_message_is_one_line_naming_the_model(command: str, wide: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([command, str(wide), "--set", "n=300"]) == 2
+    assert main([command, str(wide), "--set", "n=400"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert err[0].startswith(f"symdae: error: {wide}: model 'wide' is too large to compile") and "--force" in err[0]

@@ -126,14 +126,14 @@ def _plan(system, split: str, **options):
 
 
 def test_coefficient_estimate_covers_what_the_compiled_backend_allocates() -> None:
-    s = load(HEAT, n=30)
+    s = load(HEAT, n=20)  # a rod block below MODAL_MIN: dense coefficients
     plan = _plan(s, "structural")
-    lib = compiled._load(build_library(s, plan.structure).library)
+    lib = compiled.load_library(build_library(s, plan.structure).library)
     data = compiled.segment_coefficients(lib, plan, plan.segments[0])
     held = 8 * (data.blk_E.size + data.blk_A.size + data.blk_B.size + data.blk_D.size)
     est = guards.coefficient_bytes(plan, "compiled")
-    assert held <= est <= held + 8 * 40 * 31 * 31 * 20  # plus the phi scratch of the largest block
-    assert sorted(len(b) for b in guards.dense_blocks(plan, "compiled")) == [1, 30]
+    assert held <= est <= held + 8 * 40 * 21 * 21 * 20  # plus the phi scratch of the largest block
+    assert sorted(len(b) for b in guards.dense_blocks(plan, "compiled")) == [1, 20]
 
 
 def test_coefficient_estimate_covers_the_reference_backends_dense_matrices() -> None:
@@ -146,7 +146,7 @@ def test_coefficient_estimate_covers_the_reference_backends_dense_matrices() -> 
 
 
 def test_coefficients_above_the_available_memory_are_refused(monkeypatch: pytest.MonkeyPatch) -> None:
-    s = load(HEAT, n=30)
+    s = load(HEAT, n=20)
     plan = _plan(s, "structural")
     need = guards.coefficient_bytes(plan, "compiled")
     monkeypatch.setattr(guards, "available_memory", lambda: need - 1.0)
@@ -154,11 +154,11 @@ def test_coefficients_above_the_available_memory_are_refused(monkeypatch: pytest
         guards.check_memory(plan, "compiled")
     msg = str(exc.value)
     assert "\n" not in msg and msg.startswith(f"{s.source}: the coefficients of split 'structural' of model 'heat'")
-    for part in ("30 states into one dense block", "submodels rod", "--split declared", "--force"):
+    for part in ("20 states into one dense block", "submodels rod", "--split declared", "--force"):
         assert part in msg, part
     guards.check_memory(plan, "compiled", force=True)
     monkeypatch.setattr(guards, "available_memory", lambda: guards.coefficient_bytes(plan, "python") - 1.0)
-    with pytest.raises(LimitError, match="dense 31 x 31 coefficient matrices of the whole S"):
+    with pytest.raises(LimitError, match="dense 21 x 21 coefficient matrices of the whole S"):
         guards.check_memory(plan, "python")
     monkeypatch.setattr(guards, "available_memory", lambda: float(need))
     guards.check_memory(plan, "compiled")

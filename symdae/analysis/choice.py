@@ -66,8 +66,6 @@ DEFAULT_STEP = 1e-3
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached choice's format (bumped when the policy changes).
 CACHE_VERSION = 2
-#: The state-following strategies (candidates only up to ``TRACK_NX_MAX`` states).
-TRACKING = ("relinearised", "dominant")
 
 
 def _block_diagonal(system: System, S: np.ndarray) -> bool:
@@ -140,7 +138,7 @@ def analyze(
         Stiffness parameter for the ``column`` candidate (e.g. ``Ks``); without it the
         column candidate takes the dominant columns.
     candidates
-        Strategy names to compare (default :data:`symdae.splits.CANDIDATES`).
+        Strategy names to compare (default: :func:`runnable_candidates` for ``backend``).
     samples, preliminary
         Number of ``J`` samples and length of the preliminary run (``samples=1``: J(t0) only).
     horizon
@@ -155,15 +153,10 @@ def analyze(
     """
     t_start = time.perf_counter()
     m = method if isinstance(method, Method) else get_method(method)
-    names = tuple(candidates) if candidates is not None else tuple(CANDIDATES)
+    names = tuple(candidates) if candidates is not None else runnable_candidates(system, backend)
     unknown = [n for n in names if n not in CANDIDATES]
     if unknown:
         raise SplitError(f"unknown candidate split(s) {', '.join(unknown)} (choose from: {', '.join(CANDIDATES)})")
-    if candidates is None and system.n_x > TRACK_NX_MAX:
-        # The compiled stepper runs the state-following splits only up to TRACK_NX_MAX states.
-        names = tuple(n for n in names if n not in TRACKING)
-        log.info("%s has %d states (> %d): the state-following splits %s are not candidates", system.name, system.n_x,
-                 TRACK_NX_MAX, ", ".join(TRACKING))
     if stiff_param is not None:
         jacobian_parameter_derivative(system, stiff_param)  # validates the name
     times, Js = sample_jacobians(system, samples, preliminary, backend)

@@ -17,6 +17,7 @@ import logging
 import os
 import shlex
 import shutil
+import signal
 import subprocess
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -90,12 +91,22 @@ def _compiler_id_of(cc: tuple[str, ...]) -> str:
 
 
 def _run(cmd: list[str], what: str) -> subprocess.CompletedProcess:
-    """Run one compiler command; an error naming ``what`` if it cannot be run."""
+    """Run one compiler command in its own process group; an error naming ``what`` if it cannot
+    be run or takes longer than :data:`TIMEOUT_S`, after stopping the whole group (the driver
+    ``cc`` and the ``cc1``/``as`` it started, which would otherwise keep compiling)."""
     log.info("compiling %s", " ".join(cmd))
     try:
-        return subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
-    except (OSError, subprocess.TimeoutExpired) as exc:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    except OSError as exc:
         raise BuildError(f"running the C compiler on {what} failed: {exc}") from None
+    try:
+        out, err = proc.communicate(timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise BuildError(f"running the C compiler on {what} failed: no result within {TIMEOUT_S:g} s "
+                         "(the compiler and the processes it started were stopped)") from None
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
 def compile_objects(c_files: Sequence[Path], folder: Path, what: str, extra_flags: tuple[str, ...] = (),

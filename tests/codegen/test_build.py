@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from symdae.codegen import cc
 from symdae.codegen.build import LIBRARY, MANIFEST, build_library
 from symdae.errors import BuildError
 from symdae.model.loader import load
@@ -90,6 +91,30 @@ def test_killed_compile_leaves_no_valid_looking_build(tmp_path):
     assert [p for p in gen.iterdir() if not p.name.startswith(".")] == []
     again = build_library(load(TANKS), root=gen)
     assert (again.folder / LIBRARY).is_file()
+
+
+def test_compile_timeout_stops_the_compiler_and_its_children(tmp_path, monkeypatch):
+    """A compile past TIMEOUT_S is a BuildError naming the file, and the processes the compiler
+    started are gone too (a killed driver alone would leave its cc1 compiling)."""
+    pidfile = tmp_path / "child.pid"
+    slow_cc = tmp_path / "slowcc"
+    slow_cc.write_text('#!/bin/sh\nif [ "$1" = --version ]; then echo slowcc 1.0; exit 0; fi\n'
+                       f'sleep 60 &\necho $! > {pidfile}\nwait\n')
+    slow_cc.chmod(0o755)
+    monkeypatch.setenv("CC", str(slow_cc))
+    monkeypatch.setattr(cc, "TIMEOUT_S", 2.0)
+    with pytest.raises(BuildError, match=r"on \w+\.c of water_tanks failed: no result within 2 s"):
+        build_library(load(TANKS), root=tmp_path / "gen")
+    child = int(pidfile.read_text())
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    with pytest.raises(ProcessLookupError):
+        os.kill(child, 0)
 
 
 def test_concurrent_builds_both_end_valid(tmp_path):

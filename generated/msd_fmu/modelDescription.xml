@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="msd"
-  guid="{bbcac34b-b3fe-4b79-b22b-3679aa4410da}"
+  guid="{79fd2370-1051-4232-95fd-8e4b507c862e}"
   description="mass-spring-damper m x'' + c x' + k x = F(t) with the force F as an external input"
   generationTool="symdae 0.1.0 (CasADi 3.8.2): hochost4, h = 0.01, split declared"
   variableNamingConvention="flat"

@@ -153,11 +153,11 @@ def _modal_struct(data: CoefficientData) -> tuple[Modal, list[np.ndarray]]:
     mod = data.modal
     assert mod is not None and data.mod_coef is not None
     keep = [np.ascontiguousarray(a if a.size else np.zeros(1, dtype=a.dtype)) for a in
-            (mod.size, mod.idx, mod.Q, mod.lam, data.mod_coef, mod.nread, mod.read, mod.nrow,
+            (mod.size, mod.idx, mod.Q, mod.lam, mod.d, data.mod_coef, mod.nread, mod.read, mod.nrow,
              mod.row, mod.state_blk, mod.state_pos, mod.other)]
-    size, idx, Q, lam, cf, nread, read, nrow, row, sblk, spos, other = keep
+    size, idx, Q, lam, d, cf, nread, read, nrow, row, sblk, spos, other = keep
     nentry = data.mod_coef.size // max(mod.n_states, 1)
-    st = Modal(len(mod.size), iptr(size), iptr(idx), dptr(Q), dptr(lam), dptr(cf), nentry, iptr(nread), iptr(read),
+    st = Modal(len(mod.size), iptr(size), iptr(idx), dptr(Q), dptr(lam), dptr(d), dptr(cf), nentry, iptr(nread), iptr(read),
                iptr(nrow), iptr(row), int(mod.sparse), iptr(sblk), iptr(spos), len(mod.other), iptr(other))
     return st, keep
 

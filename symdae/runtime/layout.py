@@ -100,7 +100,7 @@ class Modal(C.Structure):
     """``sd_modal`` (sd_stepper.h): the modal blocks of a run (:mod:`symdae.runtime.modal`)."""
 
     _fields_ = [
-        ("nmod", C.c_int), ("size", I), ("idx", I), ("Q", D), ("lam", D), ("coef", D), ("nentry", C.c_int),
+        ("nmod", C.c_int), ("size", I), ("idx", I), ("Q", D), ("lam", D), ("d", D), ("coef", D), ("nentry", C.c_int),
         ("nread", I), ("read", I), ("nrow", I), ("row", I), ("sparse", C.c_int), ("state_blk", I), ("state_pos", I),
         ("nother", C.c_int), ("other", I),
     ]

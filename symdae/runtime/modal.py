@@ -2,7 +2,9 @@
 
 For a symmetric block ``S_b = Q diag(lam) Q^T`` (``Q`` orthogonal) every coefficient of an
 exponential Runge-Kutta method is ``Q diag(phi(h lam)) Q^T``: in the coordinates
-``z = Q^T x_b`` the method is exact diagonal arithmetic, and no ``m x m`` phi-function
+``z = Q^T x_b`` the method is exact diagonal arithmetic. A block that is symmetric after a
+diagonal similarity, ``S_b = D Q diag(lam) Q^T D^-1`` (a diffusion operator with non-uniform
+capacities), runs the same way in ``z = Q^T D^-1 x_b``, and no ``m x m`` phi-function
 matrix is ever formed (the "exact transform" of Hochbruck & Ostermann, Acta Numerica 19
 (2010), Sec. 2.3, for operators with a known eigenbasis, such as the discrete Laplacian).
 A stage then costs ``O(m)`` per state the model reads and per row where ``N = f - S x``
@@ -29,6 +31,8 @@ from dataclasses import dataclass
 from functools import cache, lru_cache
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order
 from threadpoolctl import ThreadpoolController
 
 from symdae.codegen.functions import MODAL_MIN, has_row_function
@@ -50,8 +54,10 @@ class ModalBlocks:
     ----------
     size, idx
         Block sizes and their state indices, block after block (int32).
-    Q, lam
-        Per block the orthonormal eigenvectors (``m x m`` row-major: state, mode) and the eigenvalues.
+    Q, lam, d
+        Per block the orthonormal eigenvectors (``m x m`` row-major: state, mode), the
+        eigenvalues and the diagonal scaling, ``S_b = D Q diag(lam) Q^T D^-1`` (``d = 1`` for a
+        symmetric block).
     nread, read
         Per block the positions whose stage values are formed (the states the model reads,
         or every position without ``sparse``).
@@ -70,6 +76,7 @@ class ModalBlocks:
     idx: np.ndarray
     Q: np.ndarray
     lam: np.ndarray
+    d: np.ndarray
     nread: np.ndarray
     read: np.ndarray
     nrow: np.ndarray
@@ -85,13 +92,53 @@ class ModalBlocks:
         return int(self.lam.size)
 
 
+#: Largest asymmetry of ``D^-1 S_b D``, relative to its largest entry, for which a block counts
+#: as symmetric up to a diagonal scaling.
+SYMMETRY_RTOL = 8 * np.finfo(float).eps
+#: Largest ``max(d) / min(d)`` of that scaling (the transform's condition number).
+SCALING_MAX = 1e6
+
+
+def _packed(S: np.ndarray, block: np.ndarray) -> tuple[int, bytes]:
+    return len(block), np.ascontiguousarray(S[np.ix_(block, block)], dtype=float).tobytes()
+
+
+@lru_cache(maxsize=64)
+def _scaling(m: int, packed: bytes) -> np.ndarray | None:
+    """The diagonal ``d > 0`` (``d_0 = 1``) with ``D^-1 S_b D`` symmetric, or None.
+
+    ``(D^-1 S D)_ij = S_ij d_j / d_i`` is symmetric when ``(d_j / d_i)^2 = S_ji / S_ij`` on every
+    off-diagonal pair: the pattern must be symmetric with equal signs in each pair, and the
+    ratios are taken along a breadth-first spanning tree, then checked on every pair (a
+    cycle must not contradict them). ``d = 1`` exactly for a symmetric block. Such blocks
+    are e.g. the diffusion operators of a rod or plate with non-uniform heat capacity,
+    ``C^-1 K`` with ``K`` symmetric and ``C`` diagonal (``d = C^-1/2`` up to a factor)."""
+    Sb = np.frombuffer(packed, dtype=float).reshape(m, m)
+    if np.array_equal(Sb, Sb.T):
+        return np.ones(m)
+    off = (Sb != 0) & ~np.eye(m, dtype=bool)
+    if not np.array_equal(off, off.T) or np.any(Sb[off] * Sb.T[off] <= 0):
+        return None
+    order, pred = breadth_first_order(csr_matrix(off), 0, directed=False, return_predecessors=True)
+    if len(order) != m:
+        return None
+    d = np.ones(m)
+    for j in order[1:]:
+        i = pred[j]
+        d[j] = d[i] * np.sqrt(Sb[j, i] / Sb[i, j])
+    if not np.max(d) / np.min(d) <= SCALING_MAX:
+        return None
+    A = Sb * d[None, :] / d[:, None]
+    return d if np.max(np.abs(A - A.T)) <= SYMMETRY_RTOL * np.max(np.abs(A)) else None
+
+
 def is_modal(S: np.ndarray, block: np.ndarray) -> bool:
     """Whether a diagonal block of ``S`` runs as a modal block: at least :data:`MODAL_MIN`
-    states and exactly symmetric (nonzero: zero blocks are the scalar group)."""
-    if len(block) < MODAL_MIN:
+    states, nonzero (zero blocks are the scalar group) and symmetric up to a diagonal
+    scaling (:func:`_scaling`)."""
+    if len(block) < MODAL_MIN or not np.any(S[np.ix_(block, block)]):
         return False
-    Sb = S[np.ix_(block, block)]
-    return bool(np.any(Sb)) and np.array_equal(Sb, Sb.T)
+    return _scaling(*_packed(S, block)) is not None
 
 
 def split_blocks(S: np.ndarray, blocks: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -109,11 +156,15 @@ def _blas() -> ThreadpoolController:
 
 
 @lru_cache(maxsize=32)
-def _eigh(m: int, packed: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric block (row-major bytes), cached."""
+def _decomposition(m: int, packed: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(d, lam, Q)`` with ``S_b = D Q diag(lam) Q^T D^-1`` for a modal block (row-major bytes), cached:
+    the eigen-decomposition of the symmetric part of ``D^-1 S_b D`` (exactly ``S_b`` when symmetric)."""
+    d = _scaling(m, packed)
+    assert d is not None
+    A = np.frombuffer(packed, dtype=float).reshape(m, m) * d[None, :] / d[:, None]
     with _blas().limit(limits=1, user_api="blas"):  # see modal_states: 0.19 s instead of 2.2 s at m = 800 on a loaded machine
-        lam, Q = np.linalg.eigh(np.frombuffer(packed, dtype=float).reshape(m, m))
-    return lam, np.ascontiguousarray(Q)
+        lam, Q = np.linalg.eigh(0.5 * (A + A.T))
+    return d, lam, np.ascontiguousarray(Q)
 
 
 def sparse_coupling(system: System, S: np.ndarray) -> bool:
@@ -145,12 +196,13 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
     for k, b in enumerate(dense_nonzero):
         state_blk[b] = k
         state_pos[b] = np.arange(len(b))
-    Qs, lams, reads, rows, nread, nrow = [], [], [], [], [], []
+    Qs, lams, ds, reads, rows, nread, nrow = [], [], [], [], [], [], []
     for k, b in enumerate(modal):
         m = len(b)
-        lam, Q = _eigh(m, np.ascontiguousarray(S[np.ix_(b, b)]).tobytes())
+        d, lam, Q = _decomposition(*_packed(S, b))
         Qs.append(Q.ravel())
         lams.append(lam)
+        ds.append(d)
         state_blk[b] = len(dense_nonzero) + k
         state_pos[b] = np.arange(m)
         rd = [r for r in range(m) if int(b[r]) in read_set] if sparse else list(range(m))
@@ -170,6 +222,7 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
         idx=i32(np.concatenate(modal)) if modal else i32([]),
         Q=np.concatenate(Qs) if Qs else np.zeros(0),
         lam=np.concatenate(lams) if lams else np.zeros(0),
+        d=np.concatenate(ds) if ds else np.zeros(0),
         nread=i32(nread), read=i32(reads), nrow=i32(nrow), row=i32(rows),
         sparse=sparse, state_blk=state_blk, state_pos=state_pos,
         other=np.flatnonzero(state_blk < len(dense_nonzero)).astype(np.int32),
@@ -179,11 +232,11 @@ def modal_blocks(system: System, S: np.ndarray, dense: Sequence[np.ndarray], mod
 def modal_estimate_bound(mod: ModalBlocks, est: np.ndarray) -> None:
     """Turn the per-mode accumulated error estimate of the modal blocks (``sd_run``: mode ``k``
     of a block in the slot of its ``k``-th state) into per-state upper bounds, in place:
-    ``sum_n |(Q e_n)_r| <= sum_k |Q_rk| sum_n |e_n,k|`` (and likewise for the largest value)."""
-    q = 0
+    ``sum_n |(D Q e_n)_r| <= d_r sum_k |Q_rk| sum_n |e_n,k|`` (and likewise for the largest value)."""
+    o = q = 0
     for m, idx in zip(mod.size.tolist(), np.split(mod.idx, np.cumsum(mod.size)[:-1]), strict=True):
-        est[idx] = np.abs(mod.Q[q:q + m * m].reshape(m, m)) @ est[idx]
-        q += m * m
+        est[idx] = (mod.d[o:o + m, None] * np.abs(mod.Q[q:q + m * m].reshape(m, m))) @ est[idx]
+        o, q = o + m, q + m * m
 
 
 @dataclass(frozen=True)
@@ -199,7 +252,7 @@ class BlockMethod:
 
 
 def modal_states(mod: ModalBlocks, z: np.ndarray, x: np.ndarray) -> None:
-    """``x[:, block] = z_block Q^T`` for stored rows of modal coordinates ``z`` (rows x
+    """``x[:, block] = (z_block Q^T) D`` for stored rows of modal coordinates ``z`` (rows x
     :attr:`ModalBlocks.n_states`, as ``sd_run`` stores them): one matrix product per block
     (BLAS level 3, some 20x the speed of the stepper's per-step product), on one thread like
     the stepper (a multithreaded BLAS on a loaded machine was measured 40x slower: 36 ms
@@ -208,7 +261,7 @@ def modal_states(mod: ModalBlocks, z: np.ndarray, x: np.ndarray) -> None:
     with _blas().limit(limits=1, user_api="blas"):
         for m, idx in zip(mod.size.tolist(), np.split(mod.idx, np.cumsum(mod.size)[:-1]), strict=True):
             Q = mod.Q[q:q + m * m].reshape(m, m)
-            x[:, idx] = z[:, o:o + m] @ Q.T
+            x[:, idx] = (z[:, o:o + m] @ Q.T) * mod.d[o:o + m]
             o, q = o + m, q + m * m
 
 
@@ -234,7 +287,7 @@ def phi_methods(system: System, split: Split) -> tuple[BlockMethod, ...]:
         if m <= 2:
             out.append(BlockMethod(m, "closed form", f"{m} x {m}: divided differences of phi_k over the eigenvalues"))
         else:
-            why = "" if m < MODAL_MIN else " (not symmetric)"
+            why = "" if m < MODAL_MIN else " (not symmetric, nor after a diagonal scaling)"
             out.append(BlockMethod(m, "dense", f"{m} x {m} matrices by scaling and squaring{why}, O(m^2) per coefficient"))
     if modal:
         sparse = sparse_coupling(system, S)
@@ -243,5 +296,6 @@ def phi_methods(system: System, split: Split) -> tuple[BlockMethod, ...]:
             states = {int(i) for i in b}
             how = (f"{len(states & read_set)} state(s) read, {len(states & row_set)} coupled row(s): O(m) per stage"
                    if sparse else "dense coupling (N not zero on its linear rows): two m x m products per stage")
-            out.append(BlockMethod(len(b), "modal", f"eigenbasis of the symmetric block, diagonal phi_k; {how}"))
+            sym = "symmetric block" if np.all(_scaling(*_packed(S, b)) == 1.0) else "block, symmetric after a diagonal scaling"
+            out.append(BlockMethod(len(b), "modal", f"eigenbasis of the {sym}, diagonal phi_k; {how}"))
     return tuple(out)

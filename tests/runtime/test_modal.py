@@ -64,7 +64,7 @@ def test_phi_methods_report_the_block_choice(heat64) -> None:
     assert kinds == {(64, "modal"), (1, "closed form")}
     assert "5 state(s) read, 2 coupled row(s)" in next(b.detail for b in phi_methods(heat64, split) if b.kind == "modal")
     S = split.S.copy()
-    S[0, 1] *= 1.5
+    S[0, 1] *= -1.0  # opposite signs in a pair: no diagonal scaling makes it symmetric
     assert {(b.states, b.kind) for b in phi_methods(heat64, S_split(S))} == {(64, "dense"), (1, "closed form")}
 
 
@@ -74,9 +74,19 @@ def test_is_modal_needs_size_and_exact_symmetry() -> None:
     block = np.arange(m)
     assert is_modal(L, block)
     assert not is_modal(L[: m - 1, : m - 1], block[: m - 1])  # too small
-    skew = L.copy()
-    skew[0, 1] *= 1 + 1e-15
-    assert not is_modal(skew, block)  # not exactly symmetric: dense coefficients
+    scaled = L.copy()
+    scaled[0, 1] *= 4.0  # symmetric after the scaling d = (1, 2, 2, ...)
+    assert is_modal(scaled, block)
+    flipped = L.copy()
+    flipped[0, 1] *= -1.0  # a pair of opposite signs: complex eigenvalues, dense coefficients
+    assert not is_modal(flipped, block)
+    one_sided = L.copy()
+    one_sided[1, 0] = 0.0  # a pattern that is not symmetric
+    assert not is_modal(one_sided, block)
+    cycle = L.copy()
+    cycle[0, m - 1] = cycle[m - 1, 0] = 1.0
+    cycle[0, 1] *= 4.0  # the ratios around the cycle contradict each other
+    assert not is_modal(cycle, block)
     assert not is_modal(np.zeros((m, m)), block)  # a zero block is the scalar group
 
 
@@ -113,6 +123,23 @@ def test_modal_coefficients_equal_dense_phi_functions(heat64) -> None:
         structured = (Q * coef[e]) @ Q.T
         worst = max(worst, float(np.max(np.abs(structured - M))) / max(float(np.max(np.abs(M))), 1e-300))
     assert worst < 1e-12
+
+
+def test_scaled_symmetric_block_matches_reference(heat64) -> None:
+    """A block symmetric only after a diagonal similarity, D S D^-1 with d spanning 1 .. 30 (the
+    form of a rod with non-uniform heat capacity): modal with the scaling, against the dense
+    phi(hS) matrices; and its diagonal coefficients reproduce the dense ones."""
+    S = make_split(heat64, "structural").S.copy()
+    n = 64
+    d = np.ones(S.shape[0])
+    d[:n] = np.exp(np.linspace(0.0, np.log(30.0), n))
+    Ss = S * d[:, None] / d[None, :]
+    assert not np.array_equal(Ss[:n, :n], Ss[:n, :n].T) and is_modal(Ss, np.arange(n))
+    kw = dict(method="heerk4", step=0.05, until=2.0, split=Ss)
+    a = simulate(heat64, backend="compiled", **kw)
+    b = simulate(heat64, backend="python", **kw)
+    assert _rel(a.x, b.x) < 1e-10
+    assert _rel(a.y, b.y) < 1e-10
 
 
 def test_dense_coupling_branch_matches_reference(heat64) -> None:

@@ -538,7 +538,7 @@ static void modal_project(const sd_modal* md, const double* x, double* z) {
         double* restrict zb = z + o;
         for (int k = 0; k < m; ++k) zb[k] = 0.0;
         for (int r = 0; r < m; ++r) {
-            const double xr = x[idx[r]];
+            const double xr = x[idx[r]] / md->d[o + r];
             const double* restrict q = Q + (long)r * m;
             for (int k = 0; k < m; ++k) zb[k] += q[k] * xr;
         }
@@ -548,12 +548,13 @@ static void modal_project(const sd_modal* md, const double* x, double* z) {
     }
 }
 
-/* x_r = (Q z)_r on one block: at the positions pos[0..np-1], or everywhere (pos == NULL). */
-static void modal_expand(int m, const int* idx, const double* Q, const double* z, int np, const int* pos, double* x) {
+/* x_r = d_r (Q z)_r on one block: at the positions pos[0..np-1], or everywhere (pos == NULL). */
+static void modal_expand(int m, const int* idx, const double* d, const double* Q, const double* z, int np, const int* pos,
+                         double* x) {
     const int n = pos ? np : m;
     for (int a = 0; a < n; ++a) {
         const int r = pos ? pos[a] : a;
-        x[idx[r]] = dot(m, Q + (long)r * m, z);
+        x[idx[r]] = d[r] * dot(m, Q + (long)r * m, z);
     }
 }
 
@@ -593,9 +594,9 @@ static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restric
         if (err && !w->est_exact) {
             for (int k = 0; k < m; ++k) out[idx[k]] = zb[k];  /* mode k in the slot of the block's k-th state */
         } else if (err || (last && w->materialise)) {
-            modal_expand(m, idx, Q, zb, 0, 0, out);
+            modal_expand(m, idx, md->d + o, Q, zb, 0, 0, out);
         } else {
-            modal_expand(m, idx, Q, zb, md->nread[b], read, out);
+            modal_expand(m, idx, md->d + o, Q, zb, md->nread[b], read, out);
         }
         read += md->nread[b];
         idx += m;
@@ -605,9 +606,9 @@ static void combine_modal(const sd_coeffs* c, sd_work* w, int i, double* restric
     }
 }
 
-/* (S X)_r of modal state position r of a block: (Q lam z)_r, lam z in w->lz (at the block's offset). */
-static inline double modal_SX(int m, const double* Q, const double* lz, int r) {
-    return dot(m, Q + (long)r * m, lz);
+/* (S X)_r of modal state position r of a block: d_r (Q lam z)_r, lam z in w->lz (at the block's offset). */
+static inline double modal_SX(int m, const double* d, const double* Q, const double* lz, int r) {
+    return d[r] * dot(m, Q + (long)r * m, lz);
 }
 
 /* w->lz = lam * w->zcur, every modal block. */
@@ -617,8 +618,8 @@ static void modal_lambda_z(const sd_modal* md, sd_work* w) {
     for (long k = 0; k < n; ++k) w->lz[k] = md->lam[k] * w->zcur[k];
 }
 
-/* N_i on the modal blocks (positions `row`: N_r = f_r - (Q lam z)_r; N is zero elsewhere in a
- * sparse run and every position is a row otherwise), and zeta_i = Q^T N_i from those rows. */
+/* N_i on the modal blocks (positions `row`: N_r = f_r - (S X)_r; N is zero elsewhere in a
+ * sparse run and every position is a row otherwise), and zeta_i = Q^T D^-1 N_i from those rows. */
 static void modal_derivative(const sd_modal* md, sd_work* w, int i) {
     const int* idx = md->idx;
     const double* Q = md->Q;
@@ -630,10 +631,11 @@ static void modal_derivative(const sd_modal* md, sd_work* w, int i) {
         for (int k = 0; k < m; ++k) zeta[k] = 0.0;
         for (int a = 0; a < md->nrow[b]; ++a) {
             const int r = row[a];
-            const double nr = w->fx[idx[r]] - modal_SX(m, Q, w->lz + o, r);
+            const double nr = w->fx[idx[r]] - modal_SX(m, md->d + o, Q, w->lz + o, r);
             w->N[i][idx[r]] = nr;
             const double* restrict q = Q + (long)r * m;
-            for (int k = 0; k < m; ++k) zeta[k] += q[k] * nr;
+            const double nd = nr / md->d[o + r];
+            for (int k = 0; k < m; ++k) zeta[k] += q[k] * nd;
         }
         row += md->nrow[b];
         idx += m;

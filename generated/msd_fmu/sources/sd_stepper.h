@@ -87,12 +87,13 @@ typedef struct {
     const double* v;         /* [n * SD_NU] row-major */
 } sd_inputs;
 
-/* Modal blocks: a symmetric block S_b = Q diag(lam) Q^T (Q orthogonal, Q[r*m + k]: state r,
- * mode k) is advanced in z = Q^T x_b, where every tableau entry is the diagonal
+/* Modal blocks: a block symmetric up to a diagonal scaling, S_b = D Q diag(lam) Q^T D^-1 (D =
+ * diag(d) > 0, Q orthogonal, Q[r*m + k]: state r, mode k; d = 1 for a symmetric block), is
+ * advanced in z = Q^T D^-1 x_b, where every tableau entry is the diagonal
  * coef[e*m + k] = entry e at h lam_k. A stage needs x only where the model reads it
  * (positions `read` of the block) and N only where it can be nonzero (positions `row`), so a
  * step costs O(m) per read or row instead of the O(m^2) of dense matrices; the whole block
- * is formed (x_b = Q z) only when the step is stored.
+ * is formed (x_b = D Q z) only when the step is stored.
  * With `sparse`, f is evaluated by sd_model.f_rows: N is exactly zero outside sd_model.rows
  * (the plan checked that S equals the constant Jacobian of every other row), and
  * state_blk/state_pos locate each row's block for S X (-1: zero group; 0..nblk-1: dense
@@ -103,6 +104,7 @@ typedef struct {
     const int* idx;          /* [sum sizes] state indices, block after block */
     const double* Q;         /* per block m*m */
     const double* lam;       /* [sum sizes] */
+    const double* d;         /* [sum sizes] the diagonal scaling D (1 for a symmetric block) */
     const double* coef;      /* per block nentry*m */
     int nentry;              /* SD_TAB_NENTRY(ns), or SD_TAB_NENTRY_EST(ns) with error weights */
     const int* nread;        /* [nmod] */

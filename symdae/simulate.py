@@ -419,6 +419,7 @@ def simulate(
         tolerance=tolerance,
         step_t=raw.step_t,
         step_h=raw.step_h,
+        x_absmax=raw.x_absmax,
     )
     if estimate and tol is None:
         _warn_unresolved(sol, system.name)

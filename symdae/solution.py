@@ -85,6 +85,9 @@ class Solution:
         ``{"rtol": ..., "atol": ...}`` of an adaptive run, ``None`` for fixed steps.
     step_t, step_h
         End time and size of every accepted step of an adaptive run (``None`` for fixed steps).
+    x_absmax
+        The largest ``|x|`` per state on the grid, as the backend kept it while storing the rows
+        (``None``: computed from ``x`` where needed).
 
     ``sol[name]`` is the column of a state or output by global name (or ``t``); an
     unknown name raises :class:`~symdae.errors.UnknownVariableError`, a ``KeyError``.
@@ -108,6 +111,7 @@ class Solution:
     tolerance: Mapping[str, object] | None = None
     step_t: np.ndarray | None = None
     step_h: np.ndarray | None = None
+    x_absmax: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def adaptive(self) -> bool:
@@ -117,9 +121,12 @@ class Solution:
     def relative_error_estimate(self) -> dict[str, float]:
         """``error_estimate`` of each state divided by the state's largest magnitude on the grid
         (0 where the state is identically zero and its estimate too)."""
+        if self.x_absmax is not None:
+            scales = self.x_absmax
+        else:
+            scales = np.abs(self.x).max(axis=0, initial=0.0) if self.x.size else np.zeros(len(self.x_names))
         out = {}
-        for i, name in enumerate(self.x_names):
-            scale = float(np.max(np.abs(self.x[:, i]), initial=0.0))
+        for name, scale in zip(self.x_names, scales.tolist(), strict=True):
             est = float(self.stats.error_estimate.get(name, 0.0))
             out[name] = est / scale if scale > 0 else (0.0 if est == 0 else float("inf"))
         return out

@@ -104,7 +104,8 @@ class SdOutput(C.Structure):
     """``sd_output``: where ``sd_steps`` and ``sd_evolve`` store rows, steps and the error estimate."""
 
     _fields_ = [("cap", C.c_long), ("t", _P), ("x", _P), ("y", _P), ("z", _P), ("rows", C.c_long), ("cap_steps", C.c_long),
-                ("step_t", _P), ("step_h", _P), ("steps", C.c_long), ("est_sum", _P), ("est_max", _P), ("progress", _P)]
+                ("step_t", _P), ("step_h", _P), ("steps", C.c_long), ("est_sum", _P), ("est_max", _P), ("x_absmax", _P),
+                ("progress", _P)]
 
 
 class SdCounts(C.Structure):

@@ -128,6 +128,8 @@ class Integrator:
         self.inputs = SdInputs()
         self._inputs_keep: tuple[np.ndarray, ...] = ()
         self.p = np.zeros(1)
+        #: The loop matrices at the last start that were judged index 1 (the same matrices need no new judgement).
+        self._judged = np.zeros(0)
 
     def _method_struct(self, ma: MethodArrays) -> list[np.ndarray]:
         tab = ma.tableau
@@ -216,11 +218,14 @@ class Integrator:
         if loops:
             mats = np.empty(sum(len(b.indices) ** 2 for b in loops))
             self.library.lib.sd_loop_matrices(self.address, _addr(mats))
+            if np.array_equal(mats, self._judged):
+                return y0
             o, system = 0, plan.system_at_start
             for block in loops:
                 n = len(block.indices)
                 judge_loop(system, mats[o:o + n * n].reshape(n, n).T, np.array(block.indices), plan.t0)
                 o += n * n
+            self._judged = mats
         return y0
 
     def coefficients(self, plan: Plan, h: float) -> None:
@@ -331,6 +336,8 @@ def _run_fixed(it: Integrator, plan: Plan, layout: SplitLayout, y0: np.ndarray,
     mod = layout.modal
     est_sum, est_max = np.zeros(nx), np.zeros(nx)
     total, last = plan.n_steps, len(plan.segments) - 1
+    # One sd_steps stores the plan's grid: it keeps max |x| (not with modal blocks: their states are formed here).
+    absmax = np.abs(np.asarray(plan.x0, dtype=float)) if last == 0 and mod is None else None
     parts, wall, first, t_start = [], 0.0, 0, plan.t0
     for k, seg in enumerate(plan.segments):
         it.coefficients(plan, seg.h)
@@ -340,7 +347,8 @@ def _run_fixed(it: Integrator, plan: Plan, layout: SplitLayout, y0: np.ndarray,
         z_out = np.empty((rows, mod.n_states)) if mod is not None else None
         cb = PROGRESS(lambda done, _n, off=first: progress(off + done, total)) if progress is not None else None
         out = SdOutput(rows, t_out.ctypes.data + 8, x_out.ctypes.data + 8 * nx, y_out.ctypes.data + 8 * ny, _addr(z_out),
-                       0, 0, 0, 0, 0, est_sum.ctypes.data, est_max.ctypes.data, C.cast(cb, C.c_void_p).value if cb else 0)
+                       0, 0, 0, 0, 0, est_sum.ctypes.data, est_max.ctypes.data, _addr(absmax),
+                       C.cast(cb, C.c_void_p).value if cb else 0)
         start = time.perf_counter()
         rc = lib.sd_steps(it.address, t_start, seg.h, seg.n_steps, plan.every, C.addressof(out))
         if rc == 0 and z_out is not None:
@@ -356,13 +364,16 @@ def _run_fixed(it: Integrator, plan: Plan, layout: SplitLayout, y0: np.ndarray,
     if mod is not None:
         for est in (est_sum, est_max):
             modal_estimate_bound(mod, est)
-    if last == 0:  # one sd_steps stored exactly the plan's grid
+    if last == 0:  # one sd_steps stored exactly the plan's grid, at the times plan.times computes
         _, x_all, y_all = parts[0]
+        times = t_out
+        times[0], times[-1] = plan.t0, plan.t_end
     else:
         x_all, y_all = _merged(plan, parts)
+        times = plan.times
     counts = it.report.counts
-    return RawResult(plan.times, x_all, y_all[:, : sys_.n_y], counts.newton, counts.jac, counts.f, counts.g, wall,
-                     est_sum, est_max)
+    return RawResult(times, x_all, y_all[:, : sys_.n_y], counts.newton, counts.jac, counts.f, counts.g, wall,
+                     est_sum, est_max, x_absmax=absmax)
 
 
 def _merged(plan: Plan, parts: list[tuple[int, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -397,11 +408,12 @@ def _run_adaptive(it: Integrator, plan: Plan, tol: Tolerance, y0: np.ndarray,
     adapt = SdAdapt(tol.rtol, _addr(atol), tol.h0, tol.h_max, plan.t_end, tol.max_steps, _addr(grid),
                     0 if grid is None else len(grid), tol.order, controller_struct(tol))
     est_sum, est_max = np.zeros(nx), np.zeros(nx)
+    absmax = np.abs(np.asarray(plan.x0, dtype=float))
     t_out, x_out, y_out = np.empty(CHUNK_ROWS), np.empty((CHUNK_ROWS, nx)), np.empty((CHUNK_ROWS, ny))
     step_t, step_h = np.empty(CHUNK_ROWS), np.empty(CHUNK_ROWS)
     cb = PROGRESS(lambda done, total: progress(done, total)) if progress is not None else None
     out = SdOutput(CHUNK_ROWS, _addr(t_out), _addr(x_out), _addr(y_out), 0, 0, CHUNK_ROWS, _addr(step_t), _addr(step_h), 0,
-                   _addr(est_sum), _addr(est_max), C.cast(cb, C.c_void_p).value if cb is not None else 0)
+                   _addr(est_sum), _addr(est_max), _addr(absmax), C.cast(cb, C.c_void_p).value if cb is not None else 0)
     y_first = np.zeros(ny)
     y_first[: sys_.n_y] = y0
     ts, xs, ys, sts, shs = [np.array([plan.t0])], [plan.x0[None, :].copy()], [y_first[None, :]], [], []
@@ -429,7 +441,7 @@ def _run_adaptive(it: Integrator, plan: Plan, tol: Tolerance, y0: np.ndarray,
     counts = it.report.counts
     return RawResult(np.concatenate(ts), np.concatenate(xs), np.concatenate(ys)[:, : sys_.n_y], counts.newton, counts.jac,
                      counts.f, counts.g, wall, est_sum, est_max, np.concatenate(sts), np.concatenate(shs),
-                     int(it.report.stats.rejected))
+                     int(it.report.stats.rejected), absmax)
 
 
 @dataclass(frozen=True)

@@ -285,7 +285,9 @@ class RawResult:
     ``error_sum``/``error_max``: the sum over the steps of the local error estimate's
     magnitude per state, and its largest magnitude.  ``step_t``/``step_h``: the end time
     and size of every accepted step of an adaptive run (``None`` for a fixed-step run, whose
-    steps are ``plan.segments``); ``rejected``: the rejected steps of an adaptive run.
+    steps are ``plan.segments``); ``rejected``: the rejected steps of an adaptive run;
+    ``x_absmax``: the largest ``|x|`` per state on the stored grid, where the backend kept it
+    while storing (else ``None``).
     """
 
     t: np.ndarray
@@ -301,6 +303,7 @@ class RawResult:
     step_t: np.ndarray | None = None
     step_h: np.ndarray | None = None
     rejected: int = 0
+    x_absmax: np.ndarray | None = None
 
 
 def stiffness_advice(plan: Plan) -> str:

@@ -20,6 +20,7 @@ from symdae.errors import BindingError, FailureKind
 from symdae.model.loader import load
 from symdae.runtime import binding, compiled
 from symdae.runtime.plan import RunOptions, make_plan
+from symdae.simulate import simulate
 from symdae.splits import make_split
 from symdae.structure import structure_of
 
@@ -116,3 +117,15 @@ def test_the_model_table_does_not_depend_on_the_field_order_of_sd_phase(tmp_path
     np.testing.assert_array_equal(results[0].x, results[1].x)
     np.testing.assert_array_equal(results[0].y, results[1].y)
     assert results[0].newton_iterations == results[1].newton_iterations
+
+
+@pytest.mark.parametrize("split,rtol", [("declared", None), ("full", None), ("declared", 1e-6)])
+def test_the_largest_state_magnitudes_kept_in_c_equal_those_of_the_stored_rows(split: str, rtol: float | None) -> None:
+    """``sd_output.x_absmax`` (kept while storing rows, fixed and adaptive runs) is exactly
+    ``max |x|`` per state over the stored grid, so the local error indicator relative to it
+    (:meth:`~symdae.solution.Solution.relative_error_estimate`) is that of the stored rows."""
+    s = load("models/rotor.toml")
+    kw = {"rtol": rtol, "until": 0.3} if rtol else {"step": 1e-3, "until": 0.3, "every": 7}
+    sol = simulate(s, method="heerk4", split=split, **kw)
+    assert sol.x_absmax is not None
+    assert np.array_equal(sol.x_absmax, np.abs(sol.x).max(axis=0))

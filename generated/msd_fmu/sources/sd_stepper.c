@@ -1117,6 +1117,11 @@ static void store(const sd_integrator* it, sd_output* out, double t) {
     out->t[row] = t;
     memcpy(out->x + row * nx, it->x, sizeof(double) * nx);
     if (ny) memcpy(out->y + row * ny, it->y, sizeof(double) * ny);
+    if (out->x_absmax)
+        for (int k = 0; k < nx; ++k) {
+            const double a = fabs(it->x[k]);
+            if (a > out->x_absmax[k]) out->x_absmax[k] = a;
+        }
 }
 
 /* ------------------------------------------------------------------ the integrator */
@@ -1502,7 +1507,8 @@ long sd_fields(const sd_field** table) {
         SD_SIZE_OF(sd_output), SD_FIELD_OF(sd_output, cap), SD_FIELD_OF(sd_output, t), SD_FIELD_OF(sd_output, x),
         SD_FIELD_OF(sd_output, y), SD_FIELD_OF(sd_output, z), SD_FIELD_OF(sd_output, rows), SD_FIELD_OF(sd_output, cap_steps),
         SD_FIELD_OF(sd_output, step_t), SD_FIELD_OF(sd_output, step_h), SD_FIELD_OF(sd_output, steps),
-        SD_FIELD_OF(sd_output, est_sum), SD_FIELD_OF(sd_output, est_max), SD_FIELD_OF(sd_output, progress),
+        SD_FIELD_OF(sd_output, est_sum), SD_FIELD_OF(sd_output, est_max), SD_FIELD_OF(sd_output, x_absmax),
+        SD_FIELD_OF(sd_output, progress),
         SD_SIZE_OF(sd_counts), SD_FIELD_OF(sd_counts, newton), SD_FIELD_OF(sd_counts, jac), SD_FIELD_OF(sd_counts, f),
         SD_FIELD_OF(sd_counts, g),
         SD_SIZE_OF(sd_stats), SD_FIELD_OF(sd_stats, accepted), SD_FIELD_OF(sd_stats, rejected),

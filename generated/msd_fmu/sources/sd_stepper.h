@@ -239,6 +239,8 @@ typedef struct {
     long steps;              /* written by the last call */
     double* est_sum;         /* [nx]: the sum over the steps of |local error estimate| (an embedded method; NULL: none) */
     double* est_max;         /* [nx]: its largest value */
+    double* x_absmax;        /* [nx]: the largest |x| per state over the stored rows, raised by each call (NULL:
+                              * not kept; with z, the blocks' states are not formed and their entries not raised) */
     sd_progress progress;    /* called as progress(done, total) during the call, or NULL */
 } sd_output;
 

@@ -11,6 +11,13 @@ with ``symdae simulate`` on the same method, internal step and split:
   its value at each communication point (0.05 = 5 internal steps), the reference being
   symdae runs restarted at each communication point with the input held.
 
+* ``rotor default split``: ``symdae export models/rotor.toml --fmu --step 1e-2`` (the
+  analysis's split, one that follows the solution), t = 0 .. 10, against ``symdae simulate``
+  with its default split; and the same FMU with the start value Ks = 3e6: its relative RMS
+  (thesis convention, Def. A.3.5, four lag angles; stacked beside it) against the independent
+  reference ``benchmarks/data/rotor_reference_ks3e6.csv`` (issue 22's FMU target: <= 1e-5),
+  with ``symdae simulate``'s own at Ks = 3e6 beside it.
+
 The number is ``max over variables of max_t |fmu - symdae| / max_t |symdae|``.  A second
 importer, OMSimulator (``pip install omsimulator``), is tried when it can be imported.  Its
 PyPI package is a stub that downloads the binaries from build.openmodelica.org while it is
@@ -30,6 +37,8 @@ import numpy as np
 from common import ROOT, machine, machine_line, markdown_table, write_json
 
 from symdae.export import write_fmu
+from symdae.export.bundle import export_plan
+from symdae.metrics import rms_errors
 from symdae.model.loader import load
 from symdae.runtime.plan import RunOptions, make_plan
 from symdae.simulate import resolve_split, simulate
@@ -54,6 +63,32 @@ def rotor(fmpy, path: Path, start_values: dict[str, float]) -> dict:
     case = "rotor" + "".join(f" {k} = {v:g}" for k, v in start_values.items())
     return {"case": case, "importer": f"fmpy {fmpy.__version__}", "points": len(res),
             "max_rel_diff": max(_rel(res[n], sol[n]) for n in names)}
+
+
+def default_split(fmpy, folder: Path) -> list[dict]:
+    """The rotor FMU with the default split at h = 1e-2: agreement at the exported Ks, accuracy at Ks = 3e6."""
+    h, until, lags = 1e-2, 10.0, ["blades.phi1", "blades.phi2", "blades.phi3", "blades.phi4"]
+    system = load(ROOT / "models/rotor.toml")
+    plan = export_plan(system, RunOptions("heerk4", h, until))
+    path = write_fmu(plan, folder / "rotor_default.fmu", stop_time=until)
+    names = [*system.x_names, *system.y_names]
+    res = fmpy.simulate_fmu(str(path), stop_time=until, output_interval=h, output=names)
+    sol = simulate(system, method="heerk4", step=h, until=until)
+    rows = [{"case": f"rotor default split ({plan.split.name}), h = 0.01, t = 0 .. 10", "importer": f"fmpy {fmpy.__version__}",
+             "points": len(res), "max_rel_diff": max(_rel(res[n], sol[n]) for n in names)}]
+    ref = np.loadtxt(ROOT / "benchmarks/data/rotor_reference_ks3e6.csv", delimiter=",", skiprows=1)[:, 1:]
+    res6 = fmpy.simulate_fmu(str(path), stop_time=until, output_interval=h, output=lags, start_values={"Ks": 3e6})
+    fmu_err = rms_errors(np.column_stack([res6[n] for n in lags]), ref)
+    sol6 = simulate(load(ROOT / "models/rotor.toml", Ks=3e6), method="heerk4", step=h, until=until)
+    sim_err = rms_errors(np.column_stack([sol6[n] for n in lags]), ref)
+    sim6 = simulate(load(ROOT / "models/rotor.toml", Ks=3e6), method="heerk4", step=h, until=until, split=plan.split.name)
+    rows.append({"case": "the same FMU, start value Ks = 3e6", "importer": f"fmpy {fmpy.__version__}", "points": len(res6),
+                 "max_rel_diff": max(_rel(res6[n], sim6[n]) for n in lags),
+                 "note": (f"vs simulate with split {plan.split.name} at Ks = 3e6; rel. RMS vs reference (thesis / stacked): "
+                          f"FMU {fmu_err.thesis:.3g} / {fmu_err.stacked:.3g}, simulate default ({sol6.split}) "
+                          f"{sim_err.thesis:.3g} / {sim_err.stacked:.3g}"),
+                 "rms_thesis": fmu_err.thesis, "rms_stacked": fmu_err.stacked, "simulate_rms_thesis": sim_err.thesis})
+    return rows
 
 
 def msd(fmpy, folder: Path) -> dict:
@@ -108,7 +143,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         rotor_fmu = _fmu(folder, "models/rotor.toml", "heerk4", 1e-3, 1.0, "rotor")
-        rows = [rotor(fmpy, rotor_fmu, {}), rotor(fmpy, rotor_fmu, {"Ks": 3e5}), msd(fmpy, folder), omsimulator(folder)]
+        rows = [rotor(fmpy, rotor_fmu, {}), rotor(fmpy, rotor_fmu, {"Ks": 3e5}), *default_split(fmpy, folder),
+                msd(fmpy, folder), omsimulator(folder)]
     print(markdown_table(["case", "importer", "points", "max rel diff vs symdae simulate", "note"],
                          [[r["case"], r["importer"], r["points"],
                            "-" if r["max_rel_diff"] is None else f"{r['max_rel_diff']:.3g}", r.get("note", "")] for r in rows]))

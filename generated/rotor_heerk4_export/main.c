@@ -59,7 +59,14 @@ int main(int argc, char** argv) {
     }
     const double t_end = argc > a ? atof(argv[a]) : 10.0;
     const long every = argc > a + 1 ? atol(argv[a + 1]) : 1;
-    if (sd_sim_init_p(&sim, memory, sizeof memory, NULL, p)) {
+    const int rc0 = sd_sim_init_p(&sim, memory, sizeof memory, NULL, p);
+    if (rc0 == SD_SIM_FIXED_PARAMETER) {
+        fprintf(stderr, "-p %s=%.17g: the split baked into this bundle holds S for %s = %.17g (S depends on it); export "
+                "again with that value, or with the declared split or one that follows the solution\n",
+                sd_sim_p_name(sim.bad_p), p[sim.bad_p], sd_sim_p_name(sim.bad_p), sd_default_p[sim.bad_p]);
+        return 2;
+    }
+    if (rc0) {
         fprintf(stderr, "initialisation failed (code %d): output %d\n", sd_sim_fail(&sim)->kind, sd_sim_fail(&sim)->index);
         return 2;
     }

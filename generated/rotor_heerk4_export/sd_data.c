@@ -13,6 +13,8 @@ const double sd_default_p[] = {
     2.5, 31.9, 2902.9, 0.01,
     1.5, 3.0, 3.0
 };
+/* Parameters fixed at these values (sd_sim_init_p refuses others): the declared S(p) and its phi-function coefficients are recomputed in C for the parameters in use. */
+const int sd_fixed_p[] = {0};
 static const int sd_blk_size[] = {2};
 static const int sd_blk_idx[] = {12, 13};
 static const double sd_c[] = {

@@ -10,6 +10,8 @@
 #define SD_PARAMS_SZ_RES 1
 #define SD_PARAMS_SZ_IW 0
 #define SD_PARAMS_SZ_W 5
+#define SD_NFIXED_P 0
+#define SD_REFINE_ITERATIONS 50
 
 #define SD_DIM_nx SD_NX
 #define SD_DIM_ny SD_NY

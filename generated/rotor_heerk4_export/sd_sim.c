@@ -23,8 +23,17 @@ static long blocks_nn(void) {
 
 long sd_sim_size(void) { return sd_integrator_size(&sd_the_model, &sd_the_method, &sd_the_split, 1); }
 
+/* The first fixed parameter (sd_fixed_p) whose value in p differs from the exported one, or -1. */
+static int changed_fixed(const double* p) {
+    for (int k = 0; k < SD_NFIXED_P; ++k)
+        if (p[sd_fixed_p[k]] != sd_default_p[sd_fixed_p[k]]) return sd_fixed_p[k];
+    return -1;
+}
+
 int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const double* p) {
     memset(sim, 0, sizeof(*sim));
+    sim->bad_p = p ? changed_fixed(p) : -1;
+    if (sim->bad_p >= 0) return SD_SIM_FIXED_PARAMETER;
     sim->t = sim->t_start = sd_t0;
     memcpy(sim->p, p ? p : sd_default_p, sizeof(double) * SD_NP);
     if (SD_NU) memcpy(sim->u, sd_default_u, sizeof(double) * SD_NU);
@@ -42,14 +51,19 @@ int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const
     if (rc) return rc;
     sd_set_options(sim->integ, &sd_the_options);
     sd_set_data(sim->integ, sim->p, &sim->inputs);
-    /* The baked coefficients, or those of the new S(p) (their error weights are not used by sd_sim_step). */
-    if (memcmp(sim->blk_S, sd_the_split.blk_S, sizeof(double) * nn) == 0) sd_set_coefficients(sim->integ, sd_h, sd_the_set);
+    /* The baked coefficients, or those of the new S(p) (their error weights are not used by
+     * sd_sim_step); a split that follows the solution forms its own at its updates. */
+    if (sd_the_split.kind == SD_SPLIT_CONSTANT && memcmp(sim->blk_S, sd_the_split.blk_S, sizeof(double) * nn) == 0)
+        sd_set_coefficients(sim->integ, sd_h, sd_the_set);
     else if ((rc = sd_coefficients(sim->integ, sd_h))) return rc;
     if (x0) memcpy(sim->x0, x0, sizeof(double) * SD_NX);
     else eval_p(sd_params_x0, sim, sim->x0);
     /* Full Newton (Jacobian refreshed every iteration) from the stored consistent y0; the
      * divergence limits as symdae.runtime.plan.blowup_limit, for this x0 and y0. */
-    return sd_reset(sim->integ, sim->t, sim->x0, sd_default_y0);
+    if ((rc = sd_reset(sim->integ, sim->t, sim->x0, sd_default_y0))) return rc;
+    /* A dominant split's exported bases belong to the exported parameter values. */
+    if (memcmp(sim->p, sd_default_p, sizeof(double) * SD_NP) != 0) rc = sd_refine_split(sim->integ, SD_REFINE_ITERATIONS);
+    return rc;
 }
 
 int sd_sim_init(sd_sim* sim, void* memory, long bytes, const double* x0) { return sd_sim_init_p(sim, memory, bytes, x0, 0); }

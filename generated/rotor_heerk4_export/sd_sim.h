@@ -16,16 +16,21 @@
  *     p[sd_sim_p_index("Ks")] = 3e6;           (-1 for an unknown name)
  *     if (sd_sim_init_p(&sim, memory, sizeof memory, NULL, p)) ...   (x0 and y0 for these values)
  *
- * The method and the step size h are baked into the bundle (sd_data.c). With the
- * declared split, S depends on the parameters: sd_sim_init_p recomputes S(p) and, when it
- * differs from the baked one, the phi-function coefficients in C (sd_coefficients).
- * Another constant split keeps its baked S (still an exact split of the model,
- * x' = S x + (f - S x), for any parameter values).
+ * The method, the step size h and the split are baked into the bundle (sd_data.c). What
+ * happens to S when parameters change (sd_sim_init_p; symdae.export.bundle.recomputed_parameters):
+ * the declared split recomputes S(p) and, when it differs from the baked one, the
+ * phi-function coefficients in C (sd_coefficients); a split that follows the solution
+ * (relinearised, dominant) forms S from the partial Jacobians at the parameters in use, a
+ * dominant one after refining its exported bases for them (sd_refine_split); any other
+ * constant split holds J(t0, x0) at the exported values, so the parameters that J depends on
+ * are fixed: other values of them are refused (SD_SIM_FIXED_PARAMETER, sim->bad_p names it),
+ * and a stale S never runs.
  * External inputs are held constant over a step at the values sd_sim_set_u gave them
  * (initially their defaults); sd_sim_update_outputs solves the outputs again for new ones.
  * Return codes: SD_OK (0), SD_FAIL_DIVERGED, SD_FAIL_NEWTON, SD_FAIL_SINGULAR,
  * SD_FAIL_NONFINITE, SD_FAIL_SPLIT (the coefficients of the new S could not be formed),
- * SD_FAIL_MEMORY (less memory than sd_sim_size()).
+ * SD_FAIL_MEMORY (less memory than sd_sim_size()), SD_SIM_FIXED_PARAMETER (a parameter
+ * the baked S depends on was given another value: sd_sim_p_name(sim->bad_p)).
  * An sd_sim and its memory point into each other: do not copy one, start another with
  * sd_sim_init.
  */
@@ -53,7 +58,11 @@ typedef struct {
     sd_inputs inputs;    /* a one-row table over u */
     sd_split split;      /* the baked split with blk_S */
     sd_integrator* integ;  /* in the caller's memory */
+    int bad_p;           /* SD_SIM_FIXED_PARAMETER: the parameter (index) refused, else -1 */
 } sd_sim;
+
+/* sd_sim_init_p: a parameter that the baked S depends on has another value than the exported one. */
+#define SD_SIM_FIXED_PARAMETER 100
 
 extern const sd_model sd_the_model;
 extern const sd_method sd_the_method;
@@ -63,6 +72,7 @@ extern const double sd_h;
 extern const double sd_the_set[];
 extern const double sd_t0;
 extern const double sd_default_p[];
+extern const int sd_fixed_p[];     /* [SD_NFIXED_P] the parameters the baked S depends on (recomputed_parameters) */
 extern const double sd_default_y0[];
 extern const double sd_default_u[];
 extern const char* const sd_x_names[];

@@ -140,8 +140,9 @@ def _method_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default="heerk4", help="integration method (default heerk4)")
     p.add_argument("--step", type=positive_float, default=1e-3, help="fixed step size h (default 1e-3)")
     p.add_argument("--split", default=None, help="stiffness split for exponential methods (compile: default the analysis's "
-                   "choice, as simulate; export: only constant splits, the bundle bakes S: default declared where it is stable at the "
-                   "step, else, as with auto, the analysis's choice among the constant splits; an unstable baked step is refused)")
+                   "choice, as simulate; export: the same default and every split simulate runs, those that follow the solution up "
+                   "to 64 states; a constant split other than declared fixes the parameters its S depends on; an unstable baked "
+                   "step is refused)")
 
 
 def compile(sub: argparse._SubParsersAction) -> None:  # noqa: A001 (the subcommand's name)

@@ -5,10 +5,12 @@ generated model functions, the stepper, the deployment API (``sd_sim.h``), the b
 coefficients and default parameter values (``sd_data.c``), the initial state and ``S`` as
 functions of the parameters (``<model>_params.c``), an example ``main.c`` that simulates to
 a given end time and prints CSV (``-p NAME=VALUE`` sets a parameter), a ``Makefile`` and a
-README.  Parameters stay run-time data: ``sd_sim_init_p`` takes them, and with the
-declared split recomputes ``S(p)`` and its phi-function coefficients in C
-(``sd_block_coeffs``, the kernel the compiled backend uses), so a run with other values
-equals :func:`symdae.simulate` with them.  Output is deterministic.
+README.  The split is the one :func:`symdae.simulate` runs (by default the analysis's
+choice; splits that follow the solution up to ``TRACK_NX_MAX`` states).  Parameters stay
+run-time data: ``sd_sim_init_p`` takes them, and a stale ``S`` never runs
+(:func:`recomputed_parameters`: the declared ``S(p)`` and its coefficients are recomputed in
+C, tracking splits form ``S`` at the parameters in use, any other constant split refuses the
+parameters its ``S`` depends on).  Output is deterministic.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 from symdae.analysis.choice import recommended_split
 from symdae.codegen.emit import CASADI_OPTIONS, SIM_FILES, c_doubles, c_ints, model_sources, stepper_sources
 from symdae.codegen.cc import optimisation
-from symdae.codegen.functions import model_functions
+from symdae.codegen.functions import TRACK_NX_MAX, model_functions
 from symdae.codegen.units import model_units
 from symdae.errors import CodegenError, MethodError, SplitError, option
 from symdae.model.system import System
@@ -35,6 +37,7 @@ from symdae.runtime.layout import BlockLayout, baked_set, block_layout, zero_gro
 from symdae.runtime.plan import BLOWUP_FACTOR, Plan, RunOptions, make_plan
 from symdae.simulate import with_prediction
 from symdae.splits import FOLLOWING, Split, make_split
+from symdae.splits.types import SplitKind
 from symdae.version import __version__
 
 log = logging.getLogger(__name__)
@@ -100,7 +103,14 @@ int main(int argc, char** argv) {{
     }}
     const double t_end = argc > a ? atof(argv[a]) : {t_end};
     const long every = argc > a + 1 ? atol(argv[a + 1]) : 1;
-    if (sd_sim_init_p(&sim, memory, sizeof memory, NULL, p)) {{
+    const int rc0 = sd_sim_init_p(&sim, memory, sizeof memory, NULL, p);
+    if (rc0 == SD_SIM_FIXED_PARAMETER) {{
+        fprintf(stderr, "-p %s=%.17g: the split baked into this bundle holds S for %s = %.17g (S depends on it); export "
+                "again with that value, or with the declared split or one that follows the solution\n",
+                sd_sim_p_name(sim.bad_p), p[sim.bad_p], sd_sim_p_name(sim.bad_p), sd_default_p[sim.bad_p]);
+        return 2;
+    }}
+    if (rc0) {{
         fprintf(stderr, "initialisation failed (code %d): output %d\n", sd_sim_fail(&sim)->kind, sd_sim_fail(&sim)->index);
         return 2;
     }}
@@ -151,22 +161,27 @@ Method `{method}`, fixed step h = {h!r}, split `{split}`; parameters: {params}.
 API (`sd_sim.h`): `sd_sim_init(&sim, memory, sizeof memory, NULL)`, `sd_sim_step(&sim)`,
 `sd_sim_x(&sim, i)`, `sd_sim_y(&sim, i)`, `sd_sim_x_name(i)`, `sd_sim_fail(&sim)`; parameters:
 `sd_sim_p_defaults(p)`, `sd_sim_p_index(name)`, `sd_sim_init_p(&sim, memory, sizeof memory, NULL, p)`
-(the initial state, and with split `declared` the stiff part S and its coefficients, follow the
-parameters); no heap allocation anywhere: the integrator's memory is the caller's
+(the initial state follows the parameters; for S: {recompute}); no heap allocation anywhere: the integrator's memory is the caller's
 (`static double memory[SD_SIM_MEMORY / sizeof(double)]`, or `sd_sim_size()` bytes allocated).
 States (index: name): {states}. Outputs: {outputs}. Parameters: {p_names}.
 """
 
 
+#: Subspace iterations with which a dominant split's exported bases are refined for other
+#: parameter values at initialisation (``sd_refine_split``).
+REFINE_ITERATIONS = 50
+
+
 def export_plan(system: System, options: RunOptions, split: str | Split | None = None) -> Plan:
     """The plan an export bakes (the C bundle's and the FMU's).
 
-    ``split`` if given (a constant one); ``"auto"``: the analysis's choice among the constant
-    splits for the method and step (:func:`~symdae.analysis.choice.recommended_split`
-    without the splits that follow the solution); by default (``None``) ``declared``, whose
-    ``S(p)`` the artefact recomputes for the parameters set at initialisation, when it is
-    predicted stable at the step, else the ``auto`` choice, with a warning that its ``S`` is
-    baked for the exported parameter values.  ``S = 0`` for a classical method.
+    ``split`` if given; by default (``None`` or ``"auto"``) the analysis's choice for the
+    method and step (:func:`~symdae.analysis.choice.recommended_split`), the one
+    :func:`symdae.simulate` runs by default, among every split the artefact can run: the
+    splits that follow the solution up to :data:`~symdae.codegen.functions.TRACK_NX_MAX`
+    states (the generated partial Jacobians), the constant ones at any size. ``S = 0`` for a
+    classical method. What the artefact does with parameters set at initialisation is
+    :func:`recomputed_parameters`'s.
 
     Raises
     ------
@@ -177,23 +192,17 @@ def export_plan(system: System, options: RunOptions, split: str | Split | None =
         states there is no prediction (:func:`~symdae.simulate.with_prediction`): the step is
         exported unchecked, with a warning.
     SplitError
-        For a split that follows the solution.
+        For a split that follows the solution above ``TRACK_NX_MAX`` states.
     """
     m = options.method
-    auto = isinstance(split, str) and split == "auto"
+    auto = split is None or (isinstance(split, str) and split == "auto")
     if not m.exponential:
-        plan = with_prediction(make_plan(system, make_split(system, "none"), options))
-    elif split is None:
-        plan = with_prediction(make_plan(system, make_split(system, "declared"), options))
-        if plan.h_max_hint is not None and plan.h > plan.h_max_hint:
-            chosen = recommended_split(system, m, options.step, exclude=FOLLOWING)
-            log.warning("%s: the declared split is predicted unstable at h = %g (h_max = %.3g at t0): exporting the "
-                        "analysis's constant split '%s', whose S is baked for the exported parameter values (a parameter "
-                        "set at initialisation does not change it)", system.name, plan.h, plan.h_max_hint, chosen.name)
-            plan, auto = with_prediction(make_plan(system, chosen, options)), True
+        sp, auto = make_split(system, "none"), False
+    elif auto:
+        sp = recommended_split(system, m, options.step, exclude=() if system.n_x <= TRACK_NX_MAX else FOLLOWING)
     else:
-        sp = recommended_split(system, m, options.step, exclude=FOLLOWING) if auto else make_split(system, split)
-        plan = with_prediction(make_plan(system, sp, options))
+        sp = make_split(system, split)
+    plan = with_prediction(make_plan(system, sp, options))
     h_max = plan.h_max_hint
     if h_max is None and system.n_x > DENSE_EIG_MAX:
         log.warning("%s: %d states, above the %d of the dense stability prediction: the baked step h = %g is exported "
@@ -203,8 +212,48 @@ def export_plan(system: System, options: RunOptions, split: str | Split | None =
         raise MethodError(f"export of {system.name}: the baked step h = {plan.h:g} is above the predicted stable step "
                           f"h_max = {h_max:.3g} of {m.name} with split '{plan.split.name}' (linear stability {where}), so "
                           f"the exported run would diverge: export with {option('step', float(f'{h_max:.2g}'))} or smaller"
-                          + ("" if auto else f", or with {option('split', 'auto')} (the analysis's choice of a constant split)"))
+                          + ("" if auto else f", or with {option('split', 'auto')} (the analysis's choice)"))
     return plan
+
+
+def recomputed_parameters(plan: Plan) -> tuple[tuple[int, ...], str]:
+    """Which parameters an artefact of ``plan`` refuses to change, and what it does with the others.
+
+    Returns ``(fixed, how)``: the indices of the parameters whose values ``S`` was computed
+    for and the artefact cannot compute it again (``sd_sim_init_p`` refuses other values of
+    them, naming the parameter, so that a stale ``S`` never runs), and a sentence for the
+    README and the FMU's variables:
+
+    * ``S = 0`` (a classical method, the split ``none``): nothing depends on them;
+    * the declared split: ``S(p)`` is recomputed, with its phi-function coefficients, in C;
+    * ``relinearised``: ``S`` is the reduced Jacobian at the current state, formed in C at
+      every update from the parameters in use;
+    * ``dominant``: its bases converge from the exported ones to the dominant subspace at
+      the parameters in use (``sd_refine_split``, :data:`REFINE_ITERATIONS` subspace
+      iterations at initialisation when the parameters differ from the exported ones);
+    * any other constant split holds ``J(t0, x0)`` at the exported values: every parameter
+      that ``J`` there depends on is fixed (symbolically: one that the partial Jacobians
+      depend on, or one that moves ``x0`` or the outputs where the partials depend on the
+      states or outputs).
+    """
+    split, system = plan.split, plan.system
+    if split.tracking is not None:
+        how = ("the split follows the solution: S is formed in C from the partial Jacobians at the parameters in use"
+               if split.tracking.kind is SplitKind.RELINEARISED else
+               "the dominant split's bases are refined in C for the parameters in use")
+        return (), how
+    if split.name == "declared":
+        return (), "the declared S(p) and its phi-function coefficients are recomputed in C for the parameters in use"
+    if not np.any(split.constant_S):
+        return (), "S = 0: nothing depends on the parameters"
+    p = system.p_sym
+    partials = ca.vertcat(*[ca.vec(j) for j in system.equations.partials_sym])
+    moves = ca.vertcat(system.equations.x0_sym, system.equations.coupled[1])
+    state_dependent = bool(ca.depends_on(partials, ca.vertcat(system.equations.x_sym, system.equations.y_sym)))
+    fixed = tuple(k for k in range(p.numel())
+                  if ca.depends_on(partials, p[k]) or (state_dependent and ca.depends_on(moves, p[k])))
+    return fixed, (f"split '{split.name}' holds J(t0, x0) at the exported parameter values: the parameters it depends on "
+                   "are fixed (other values are refused at initialisation)")
 
 
 def c_sources(plan: Plan) -> dict[str, str]:
@@ -215,12 +264,14 @@ def c_sources(plan: Plan) -> dict[str, str]:
     Raises
     ------
     SplitError
-        For a split that follows the solution (the bundle bakes a constant ``S``).
+        For a split that follows the solution above ``TRACK_NX_MAX`` states (the generated
+        partial Jacobians it needs exist up to that size).
     """
-    if plan.split.tracking is not None:
-        raise SplitError(f"export: split '{plan.split.name}' follows the solution; the deployment bundle bakes a "
-                         f"constant S: export with {option('split')}: declared, full, block, column or structural")
     system = plan.system
+    if plan.split.tracking is not None and system.n_x > TRACK_NX_MAX:
+        raise SplitError(f"export: split '{plan.split.name}' follows the solution, which the compiled stepper does up to "
+                         f"{TRACK_NX_MAX} states ({system.name} has {system.n_x}): export with {option('split')}: declared, "
+                         "full, block, column or structural")
     files = model_sources(system, model_functions(system, plan.structure))
     files |= stepper_sources()
     files |= stepper_sources(SIM_FILES)
@@ -234,7 +285,7 @@ def c_sources(plan: Plan) -> dict[str, str]:
     lay = block_layout(plan.split.constant_S, plan.split.blocks())
     tab = pack_method(plan.method)
     files[f"{system.name}_params.c"], sizes = parameter_functions(plan, lay)
-    files["sd_data.h"] = _data_header(plan, lay, tab, sizes)
+    files["sd_data.h"] = _data_header(plan, lay, tab, sizes, len(recomputed_parameters(plan)[0]))
     files["sd_data.c"] = baked_source(plan, lay, comment, tab)
     return files
 
@@ -266,7 +317,7 @@ def export_bundle(plan: Plan, t_end: float = 10.0) -> dict[str, str]:
     files["Makefile"] = _MAKEFILE.format(name=name, prog=prog, sources=" ".join(c_files))
     files["README.md"] = _README.format(
         name=name, version=__version__, casadi=ca.__version__, source=Path(system.source).name, method=plan.method.name,
-        h=plan.h, split=plan.split.name, params=params, prog=prog,
+        h=plan.h, split=plan.split.name, params=params, prog=prog, recompute=recomputed_parameters(plan)[1],
         p_example=next((f"{k}={v!r}" for k, v in system.parameters.items()), "NAME=VALUE"),
         p_names=", ".join(system.parameters) or "none",
         states=", ".join(f"{i}: {n}" for i, n in enumerate(system.x_names)),
@@ -335,8 +386,9 @@ def parameter_functions(plan: Plan, lay: BlockLayout) -> tuple[str, dict[str, in
     return cg.dump(), sizes
 
 
-def _data_header(plan: Plan, lay: BlockLayout, tab: TableauData, sizes: Mapping[str, int]) -> str:
-    """``sd_data.h``: the sizes of the bundle's blocks and parameter functions, and the
+def _data_header(plan: Plan, lay: BlockLayout, tab: TableauData, sizes: Mapping[str, int], n_fixed: int) -> str:
+    """``sd_data.h``: the sizes of the bundle's blocks and parameter functions, the number of
+    fixed parameters (:func:`recomputed_parameters`), the refinement of a dominant split, and the
     dimensions ``SD_DIM_*`` of its integrator (``SD_SIM_MEMORY`` of sd_sim.h)."""
     mmax = int(max(lay.blk_size, default=1))
     return f"""/* Generated by symdae: sizes of the bundle's coefficients and parameter functions, and the
@@ -351,6 +403,8 @@ def _data_header(plan: Plan, lay: BlockLayout, tab: TableauData, sizes: Mapping[
 #define SD_PARAMS_SZ_RES {max(sizes['RES'], 1)}
 #define SD_PARAMS_SZ_IW {sizes['IW']}
 #define SD_PARAMS_SZ_W {sizes['W']}
+#define SD_NFIXED_P {n_fixed}
+#define SD_REFINE_ITERATIONS {REFINE_ITERATIONS}
 
 #define SD_DIM_nx SD_NX
 #define SD_DIM_ny SD_NY
@@ -370,7 +424,7 @@ def _data_header(plan: Plan, lay: BlockLayout, tab: TableauData, sizes: Mapping[
 #define SD_DIM_blk_nn SD_BLK_NN
 #define SD_DIM_blk_m SD_BLK_MMAX
 #define SD_DIM_nmod 0
-#define SD_DIM_track 0
+#define SD_DIM_track {int(plan.split.tracking is not None)}
 #define SD_DIM_nslot 1
 
 #endif
@@ -419,11 +473,18 @@ def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: 
         "tab": "&sd_the_tableau", "c": "sd_c", "az": "sd_az", "bz": "sd_bz",
         "dz": "0 /* sd_sim (fixed steps) does not estimate the error */",
     })
+    tr = plan.split.tracking
+    tracked = {"scale": None, "V0": None, "W0": None} if tr is None else {"scale": tr.scale, "V0": tr.V0, "W0": tr.W0}
+    body += "".join(f"\nstatic const double sd_{k}[] = {c_doubles(np.ravel(v))};" for k, v in tracked.items() if v is not None)
     split = _initialisers(SdSplit, {
-        "kind": "SD_SPLIT_CONSTANT", "nblk": str(len(lay.blk_size)), "blk_size": "sd_blk_size", "blk_idx": "sd_blk_idx",
+        "kind": f"SD_SPLIT_{SplitKind.CONSTANT.name if tr is None else tr.kind.name}", "nblk": str(len(lay.blk_size)),
+        "blk_size": "sd_blk_size", "blk_idx": "sd_blk_idx",
         "blk_S": "sd_blk_S", "modal": "0 /* every block of S keeps dense coefficients in an export */",
-        "update_every": "0", "rank": "0", "iterations": "0", "scale": "0", "V0": "0", "W0": "0",
+        "update_every": str(0 if tr is None else tr.update_every), "rank": str(0 if tr is None else tr.rank),
+        "iterations": str(0 if tr is None else tr.iterations),
+        **{k: "0" if v is None else f"sd_{k}" for k, v in tracked.items()},
     })
+    fixed, how = recomputed_parameters(plan)
     options = _initialisers(SdOptions, {
         "newton_tol": repr(plan.newton_tol), "newton_max": str(int(plan.newton_max_iter)),
         "init_tol": repr(plan.newton_tol), "init_max": str(int(plan.newton_max_iter)), "blowup_factor": repr(BLOWUP_FACTOR),
@@ -436,6 +497,8 @@ def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: 
 #include "sd_sim.h"
 
 const double sd_default_p[] = {c_doubles(plan.system.p_values)};
+/* Parameters fixed at these values (sd_sim_init_p refuses others): {how}. */
+const int sd_fixed_p[] = {c_ints(fixed)};
 static const int sd_blk_size[] = {c_ints(lay.blk_size)};
 static const int sd_blk_idx[] = {c_ints(lay.blk_idx)};
 {body}

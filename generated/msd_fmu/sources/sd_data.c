@@ -11,6 +11,8 @@
 const double sd_default_p[] = {
     0.4, 4.0, 1.0, 0.1
 };
+/* Parameters fixed at these values (sd_sim_init_p refuses others): the declared S(p) and its phi-function coefficients are recomputed in C for the parameters in use. */
+const int sd_fixed_p[] = {0};
 static const int sd_blk_size[] = {0};
 static const int sd_blk_idx[] = {0};
 static const double sd_c[] = {

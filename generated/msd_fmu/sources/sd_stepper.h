@@ -352,6 +352,7 @@ typedef struct sd_integrator {
     const double* set_modal;
     long clock;                  /* use counter of the sets (least recently used replaced) */
     long since, updates;         /* a split that follows the solution: steps since and number of updates */
+    double steps_h;              /* the step of the last sd_steps call (0 after sd_reset, sd_set_state) */
     double h_coef;               /* the step size its coefficients are for */
     int started, reject_prev, worst;  /* adaptive run: the controller's state between sd_evolve calls */
     double h_next, err_prev;
@@ -408,9 +409,18 @@ int sd_coefficients(sd_integrator* it, double h);
  * order of sd_phi.h (E_0..E_{s-1}, E_end, A_ij, B_i, D_i); no modal blocks. */
 void sd_set_coefficients(sd_integrator* it, double h, const double* set);
 
+/* A dominant split (no-op for another kind): `iterations` steps of its subspace iteration on
+ * the reduced Jacobian at the current state (after sd_reset), kept as the bases the next
+ * update starts from. For initial bases computed for other parameter values (a deployed
+ * artefact started with new ones): they converge to the dominant subspace at these values.
+ * Returns SD_OK or SD_FAIL_SPLIT (the partial Jacobians are not finite, or the bases break down). */
+int sd_refine_split(sd_integrator* it, int iterations);
+
 /* nsteps fixed steps of size h from the current state, at t0 + k h (k = 0..nsteps-1); the
- * first step evaluates its stage 0 (no FSAL value from before the call) and updates a
- * state-following split. With out (may be NULL: nothing stored), stores the steps
+ * first step evaluates its stage 0 (no FSAL value from before the call). A state-following
+ * split is updated every update_every steps counted from sd_reset or sd_set_state, and at the
+ * first step of a call whose h differs from the previous call's: calls of one step each
+ * (sd_sim_step) update it where one call of all the steps does. With out (may be NULL: nothing stored), stores the steps
  * every, 2 every, ..., and the last into rows 0, 1, ... of out->t, x, y (out->rows of them);
  * with out->est_sum and out->est_max (and an embedded method) every step also computes the
  * local error estimate h sum_i D_i N_i (FSAL stage: the next step's stage 0, so no extra f

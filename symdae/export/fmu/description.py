@@ -10,7 +10,9 @@ Variables are symdae's global names, with value references in the order the C wr
 * outputs ``y``: ``local`` or (declared) ``output``, ``initial="calculated"``;
 * external inputs: ``causality="input"``, start value the input's default;
 * parameters: ``causality="parameter"``, ``variability="fixed"`` (tunable at
-  initialisation, not during the run).
+  initialisation, not during the run); those the baked ``S`` depends on and the FMU cannot
+  recompute it for (:func:`~symdae.export.bundle.recomputed_parameters`) say so in their
+  description, and other values of them are refused at initialisation.
 
 Output is deterministic; the GUID is a placeholder that :mod:`.package` replaces with one
 derived from the content hash of all files.
@@ -24,6 +26,7 @@ from xml.sax.saxutils import quoteattr
 
 import casadi as ca
 
+from symdae.export.bundle import recomputed_parameters
 from symdae.model.system import System
 from symdae.runtime.plan import Plan
 from symdae.version import __version__
@@ -82,8 +85,11 @@ def variables(plan: Plan) -> tuple[Variable, ...]:
     for k, inp in enumerate(system.inputs):
         out.append(Variable(inp.name, base + k, "input", start=inp.default, unit=inp.unit, description=inp.description))
     base += system.n_u
+    fixed = set(recomputed_parameters(plan)[0])
     for k, (name, value) in enumerate(system.parameters.items()):
-        out.append(Variable(name, base + k, "parameter", variability="fixed", initial="exact", start=value))
+        note = (f"fixed: split '{plan.split.name}' holds S for this value (other values are refused at initialisation)"
+                if k in fixed else "")
+        out.append(Variable(name, base + k, "parameter", variability="fixed", initial="exact", start=value, description=note))
     return tuple(out)
 
 

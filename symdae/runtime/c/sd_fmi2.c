@@ -112,7 +112,11 @@ static fmi2Status solver_failure(fmu* f) {
             break;
     }
     f->state = ST_ERROR;
-    log_msg(f, fmi2Error, "logStatusError", "%s; %s", msg, sd_fmu_suggestion);
+    if (memcmp(f->p, sd_default_p, sizeof(double) * SD_NP) == 0)
+        log_msg(f, fmi2Error, "logStatusError", "%s; %s", msg, sd_fmu_suggestion);
+    else  /* the export's stability prediction belongs to the exported parameter values */
+        log_msg(f, fmi2Error, "logStatusError", "%s; with the exported parameter values: %s; the parameters in use differ "
+                "(the stable step can be smaller: try h = %.3g or less)", msg, sd_fmu_suggestion, sd_sim_h() / 4);
     return fmi2Error;
 }
 
@@ -138,7 +142,17 @@ static void defaults(fmu* f) {
  * time; consistent outputs there. */
 static fmi2Status set_up(fmu* f) {
     if (!f->sim_stale) return fmi2OK;
-    if (sd_sim_init_p(&f->sim, f->memory, f->memory_bytes, f->x0_set ? f->x0 : NULL, f->p)) return solver_failure(f);
+    const int rc = sd_sim_init_p(&f->sim, f->memory, f->memory_bytes, f->x0_set ? f->x0 : NULL, f->p);
+    if (rc == SD_SIM_FIXED_PARAMETER) {
+        const int k = f->sim.bad_p;
+        f->state = ST_ERROR;
+        log_msg(f, fmi2Error, "logStatusError", "parameter '%s' = %.17g: the split baked into this FMU holds S for "
+                "%s = %.17g (S depends on it), so it cannot change here; export again with that value, or with the "
+                "declared split or one that follows the solution", sd_sim_p_name(k), f->p[k], sd_sim_p_name(k),
+                sd_default_p[k]);
+        return fmi2Error;
+    }
+    if (rc) return solver_failure(f);
     for (int k = 0; k < SD_NU; ++k) sd_sim_set_u(&f->sim, k, f->u0[k]);
     f->sim.t = f->sim.t_start = f->start_time;
     if (sd_sim_update_outputs(&f->sim)) return solver_failure(f);

@@ -450,15 +450,15 @@ static void balanced_product(sd_integrator* it, int transpose, const double* Q, 
  * step also gives the Rayleigh quotient of the new basis without another product: with
  * B Vb_old = Vb_new R (the QR of the product) and span(Vb_old) invariant,
  * Vb_new^T B Vb_new = R (Vb_old^T B Vb_old) R^-1. */
-static int update_dominant(sd_integrator* it) {
+static int update_dominant(sd_integrator* it, int iterations) {
     const int n = it->model->nx, r = it->split->rank;
     double* PV = it->tr_PV;
     double* PW = it->tr_PW;
     double L0[SD_RANK_MAX * SD_RANK_MAX], R[SD_RANK_MAX * SD_RANK_MAX];
-    for (int iter = 0; iter < it->split->iterations; ++iter) {
+    for (int iter = 0; iter < iterations; ++iter) {
         balanced_product(it, 0, it->tr_Vb, PV);
         balanced_product(it, 1, it->tr_Wb, PW);
-        if (iter + 1 == it->split->iterations)
+        if (iter + 1 == iterations)
             for (int a = 0; a < r; ++a)
                 for (int b = 0; b < r; ++b) {
                     double l = 0.0;
@@ -535,7 +535,7 @@ static int update_split(sd_integrator* it, double h, double t, const double* x, 
     if (partials(it, t, x, y)) return 1;
     it->updates++;
     if (it->split->kind == SD_SPLIT_DOMINANT) {
-        if (update_dominant(it)) return 1;
+        if (update_dominant(it, it->split->iterations)) return 1;
     } else {
         dense_jacobian(it);
         for (int k = 0; k < nx * nx; ++k)
@@ -550,6 +550,7 @@ static void start_tracking(sd_integrator* it) {
     const sd_split* s = it->split;
     const int nx = it->model->nx;
     it->since = 0;
+    it->steps_h = 0.0;
     it->updates = 0;
     it->h_coef = 0.0;
     if (s->kind == SD_SPLIT_CONSTANT) return;
@@ -1248,6 +1249,15 @@ void sd_set_state(sd_integrator* it, double t, const double* x, const double* y)
     memcpy(it->x, x, sizeof(double) * it->model->nx);
     memcpy(it->y, y, sizeof(double) * it->model->ny);
     it->fsal_valid = 0;
+    it->since = 0;
+    it->steps_h = 0.0;
+}
+
+int sd_refine_split(sd_integrator* it, int iterations) {
+    if (it->split->kind != SD_SPLIT_DOMINANT || iterations < 1) return SD_OK;
+    if (partials(it, it->t, it->x, it->y) || update_dominant(it, iterations))
+        return fail_at(it, SD_FAIL_SPLIT, it->report.stats.accepted + 1, it->t, 0, 0, it->x[0]);
+    return SD_OK;
 }
 
 int sd_update_outputs(sd_integrator* it, double t) {
@@ -1278,7 +1288,8 @@ int sd_steps(sd_integrator* it, double t0, double h, long nsteps, long every, sd
     const long nz = it->dims.nmod;
     const long report = nsteps / 200 > 1 ? nsteps / 200 : 1;
     it->fsal_valid = 0;
-    it->since = 0;
+    if (h != it->steps_h) it->since = 0;
+    it->steps_h = h;
     if (out) out->rows = 0;
     unsigned known = 0;
     for (long n = 0; n < nsteps; ++n) {

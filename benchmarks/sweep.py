@@ -4,12 +4,14 @@ heerk4, h = 1e-3, T = 10, the dominant split (a strategy: no analysis per parame
 10 steps (the 0.01 grid of the rotor references).  Measured in one run, on this machine:
 
 * ``symdae.sweep`` with ``workers=2`` (a distributed.LocalCluster): end-to-end wall time
-  (cluster start-up included) against the target ``1.3 x (sum of the runs' integration
-  times) / 2 + 5 s``; the build count; the per-run overhead (a run's whole time in the
-  worker minus its integration time, mean over the runs);
+  (cluster start-up included, the model library built before, in a fresh build folder, as
+  by a user's first ``symdae compile`` or run) against issue 21's target ``(sum of the runs'
+  integration times) / workers + 5 s``; the build count (0: the sweep reuses the library);
+  the per-run overhead (a run's whole time in the worker minus its integration time);
 * separate ``symdae simulate --set Ks=...`` subprocess calls: ``--subprocess K`` of them
-  (default 10, every 10th Ks) timed with their own fresh build folder, as a user's first
-  call of each would, and scaled to all runs (said so in the table);
+  (default 10, every 10th Ks) on the same build folder (the library is reused, as by a
+  user's second and later calls), scaled to all runs (said so in the table), against
+  issue 21's target: the sweep at least 10x faster;
 * bit identity: each of those K runs of the sweep against an in-process
   ``symdae.simulate`` call on the same library (``np.array_equal``);
 * CasADi's batch route: ``integrator("cvodes")`` on the monolithic form with the
@@ -114,9 +116,8 @@ def matched_rtol(batch: CasadiBatch, target: float, rtols: tuple[float, ...]) ->
     return None, ladder
 
 
-def subprocess_calls(ks: np.ndarray) -> tuple[list[float], Path]:
-    """Wall time of one ``symdae simulate --set Ks=..`` process per value, in a fresh build folder."""
-    root = Path(tempfile.mkdtemp(prefix="sweep-bench-subprocess-"))
+def subprocess_calls(ks: np.ndarray, root: Path) -> list[float]:
+    """Wall time of one ``symdae simulate --set Ks=..`` process per value, in the build folder ``root``."""
     env = {**os.environ, "SYMDAE_GENERATED": str(root), "PYTHONPATH": str(common.ROOT)}
     times = []
     for Ks in ks:
@@ -127,7 +128,7 @@ def subprocess_calls(ks: np.ndarray) -> tuple[list[float], Path]:
         times.append(time.perf_counter() - t0)
         if proc.returncode:
             log(f"  simulate --set Ks={Ks:g} exited {proc.returncode}: {proc.stderr.decode().strip()[:160]}")
-    return times, root
+    return times
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,15 +142,18 @@ def main(argv: list[str] | None = None) -> int:
     ks = np.geomspace(3e4, 3e8, runs)
     load_before = common.load_average()
     root = Path(tempfile.mkdtemp(prefix="sweep-bench-generated-"))
-    os.environ["SYMDAE_GENERATED"] = str(root)  # a fresh build folder: the build count is the sweep's own
-    log(f"sweep: {runs} runs on {args.workers} workers (build folder {root})")
+    os.environ["SYMDAE_GENERATED"] = str(root)  # a fresh build folder, the library built once here
+    t_build = time.perf_counter()
+    simulate(load(common.ROTOR_DAE), method=METHOD, step=H, until=10 * H, split=SPLIT)
+    build_s = time.perf_counter() - t_build
+    log(f"sweep: {runs} runs on {args.workers} workers (build folder {root}, library built in {build_s:.1f} s)")
     t0 = time.perf_counter()
     res = sweep(load(common.ROTOR_DAE), {"Ks": ks}, method=METHOD, step=H, until=T_END, split=SPLIT, every=EVERY,
                 workers=args.workers)
     end_to_end = time.perf_counter() - t0
     s = res.summary
     integration = float(s["wall_s"].sum())
-    target = 1.3 * integration / args.workers + 5.0
+    target = integration / args.workers + 5.0
     # The median is the per-run cost; the mean also carries each worker's one-off set-up
     # (loading the model and the library in its first run).
     overhead = float((s["run_s"] - s["wall_s"]).median())
@@ -159,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
 
     pick = np.unique(np.linspace(0, runs - 1, n_sub).round().astype(int))
     log(f"subprocess: {len(pick)} separate simulate calls")
-    sub_times, _ = subprocess_calls(ks[pick])
+    sub_times = subprocess_calls(ks[pick], root)
     sub_scaled = float(np.mean(sub_times)) * runs
 
     identical = []
@@ -179,15 +183,16 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = [
         ["symdae sweep, end to end (LocalCluster start included)", common.fmt(end_to_end), ""],
-        ["  target 1.3 x sum(integration) / workers + 5 s", common.fmt(target), "met" if end_to_end <= target else "not met"],
+        ["  target sum(integration) / workers + 5 s", common.fmt(target), "met" if end_to_end <= target else "not met"],
         ["  sum of the runs' integration times", common.fmt(integration), f"{runs} runs"],
-        ["  builds", str(res.builds), "target 1"],
+        ["  builds (the library was built before, in " + f"{build_s:.1f} s)", str(res.builds), "target 0"],
         ["  per-run overhead (run time - integration), median", common.fmt(overhead), "target < 1e-3 s"],
         ["  the same, mean (with each worker's one-off set-up)", common.fmt(overhead_mean), ""],
         ["  chunks x size, workers", f"{res.n_chunks} x {res.chunk_size}, {res.workers}", ""],
         [f"{runs} x symdae simulate --set (subprocess)", common.fmt(sub_scaled),
          f"{len(pick)} timed (mean {np.mean(sub_times):.3g} s), scaled x{runs}"],
-        ["  speed-up of the sweep", f"{sub_scaled / end_to_end:.2f}x", "target >= 10x"],
+        ["  speed-up of the sweep", f"{sub_scaled / end_to_end:.2f}x",
+         "target >= 10x: " + ("met" if sub_scaled >= 10 * end_to_end else "not met")],
         ["bit-identical to single simulate calls", f"{sum(identical)}/{len(identical)}", ""],
         ["symdae max rel RMS at the 5 reference Ks", common.fmt(max(sym_err.values())), ""],
     ]
@@ -200,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average before {load_before}, after {load_after}; {common.machine_line()}")
     out = common.write_json(common.OUT / "sweep.json", {
         "runs": runs, "workers": args.workers, "ks": ks, "method": METHOD, "step": H, "until": T_END, "split": SPLIT,
-        "every": EVERY, "end_to_end_s": end_to_end, "integration_sum_s": integration, "target_s": target,
+        "every": EVERY, "library_build_s": build_s, "end_to_end_s": end_to_end, "integration_sum_s": integration, "target_s": target,
         "builds": res.builds, "per_run_overhead_s": overhead, "per_run_overhead_mean_s": overhead_mean, "per_run_overhead_without_build_s": overhead_nobuild,
         "chunk_size": res.chunk_size, "n_chunks": res.n_chunks, "status": res.counts(),
         "subprocess_timed": len(pick), "subprocess_times_s": sub_times, "subprocess_scaled_s": sub_scaled,

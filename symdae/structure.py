@@ -315,8 +315,11 @@ def newton_outputs(
     Newton iteration with the exact ``dg_L/dy_L`` on the equilibrated matrix
     ``I - dg_L/dy_L`` (:func:`equilibrate`).  Only loops can make the system singular;
     direct outputs are substituted.  A loop converges when every component satisfies
-    ``|dy_k| <= tol (1 + |y_k|)`` (or the residual is a hundred times below that); there
-    is no least-squares or otherwise unconverged fallback.
+    ``|dy_k| <= tol (1 + |y_k|)`` (or, after the first iteration, the residual is a hundred
+    times below that); there is no least-squares or otherwise unconverged fallback.  The
+    first iteration is always taken, as in the C stepper (``newton`` in sd_stepper.c): the
+    test is absolute for outputs far below 1, so a guess of zero for outputs of 1e-150 would
+    otherwise pass it unchanged.
 
     Used for consistent initial values and analysis; the integrators use their own
     simplified Newton iteration with the same scaling.
@@ -356,14 +359,14 @@ def _newton_loop(system: System, fn: ca.Function, z: np.ndarray, reads: np.ndarr
     """
     names = [system.y_names[i] for i in idx]
     eye = np.eye(len(idx))
-    for _ in range(max_iter):
+    for k in range(max_iter):
         g_loop, jac_loop = fn(z[reads])
         r = z[at] - np.array(g_loop, dtype=float).ravel()
         _require_finite(system, "output", names, r)
         scale = tol * (1.0 + np.abs(z[at]))
         # An ill-conditioned loop (the rotor's cond ~ 4e3) stalls at round-off in dy while
-        # the residual is already at one ulp: accept a tiny residual as well.
-        if np.all(np.abs(r) <= 0.01 * scale):
+        # the residual is already at one ulp: accept a tiny residual as well, once iterated.
+        if k > 0 and np.all(np.abs(r) <= 0.01 * scale):
             return
         A = eye - np.array(jac_loop, dtype=float)
         cond = scaled_condition(A)

@@ -203,3 +203,21 @@ def test_every_shipped_model_is_covered() -> None:
     shipped = {p.name for p in MODELS.iterdir() if p.suffix in (".toml", ".py")}
     assert shipped <= set(CASES), shipped - set(CASES)
     assert len(METHODS) >= 8
+
+
+def test_backends_agree_at_tiny_amplitudes() -> None:
+    """A draw hypothesis found: the rotor started at phi1_0 = 6e-81 (a linear regime, so the run is
+    1e-70 times the one at 6e-11). The reference backend's consistent outputs once stopped at the
+    guess y = 0, whose residual (1e-151) passed the absolute part of the Newton test before any
+    iteration: 11 % off at the end, where the compiled backend, which always iterates once, scaled exactly."""
+    params = {"Ks": 1e5, "Omega": 5.0}
+    tiny = load(MODELS / "rotor.toml", phi1_0=6.019131831871562e-81, **params)
+    _agree(tiny, "euler", 1e-4, 20, None, Counter())
+    moderate = load(MODELS / "rotor.toml", phi1_0=6.019131831871562e-11, **params)
+    for backend in ("python", "compiled"):
+        a = simulate(tiny, method="euler", step=1e-4, until=2e-3, backend=backend)
+        b = simulate(moderate, method="euler", step=1e-4, until=2e-3, backend=backend)
+        col = np.max(np.abs(b.x), axis=0)
+        linear = col >= 1e-3 * col.max()  # the other states are of second order in phi1_0 (1e-70 x 1e-11 smaller here)
+        assert linear.sum() >= 4
+        np.testing.assert_allclose(a.x[:, linear], 1e-70 * b.x[:, linear], rtol=1e-8, atol=0)

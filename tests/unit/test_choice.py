@@ -133,12 +133,13 @@ def test_export_refuses_an_unstable_baked_step() -> None:
     system = load(TWO_MASSES)
     with pytest.raises(MethodError, match=r"above the predicted stable step h_max = 0\.02.*would diverge"):
         export_plan(system, RunOptions("heerk4", 0.05, 1.0, force=True), "none")
-    assert export_plan(system, RunOptions("heerk4", 1e-3, 1.0, force=True)).split.name == "declared"  # stable there
-    plan = export_plan(system, RunOptions("heerk4", 0.2, 1.0, force=True))  # declared unstable: the analysis's constant split
-    assert plan.split.tracking is None and plan.split.name not in ("declared", "none")
+    # the default is the analysis's choice, the split simulate runs by default (issue 22, point 4)
+    default = export_plan(system, RunOptions("heerk4", 1e-3, 1.0, force=True))
+    assert default.split.name == recommended_split(system, "heerk4", 1e-3).name
+    assert export_plan(system, RunOptions("heerk4", 1e-3, 1.0, force=True), "auto").split.name == default.split.name
+    plan = export_plan(system, RunOptions("heerk4", 0.2, 1.0, force=True))  # declared is unstable there, the choice is not
+    assert plan.split.name not in ("declared", "none")
     assert plan.h_max_hint is not None and plan.h_max_hint >= 0.2
-    auto = export_plan(system, RunOptions("heerk4", 1e-3, 1.0, force=True), "auto")
-    assert auto.split.tracking is None
 
 
 def test_a_step_that_cannot_resolve_hires_says_so(caplog: pytest.LogCaptureFixture) -> None:

@@ -137,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--subprocess", type=int, default=10, help="separate simulate calls to time (scaled to --runs)")
     ap.add_argument("--quick", action="store_true", help="6 runs, 2 subprocess calls, 2 tolerances")
+    ap.add_argument("--no-casadi", action="store_true", help="leave out CasADi's batch route (its tolerance ladder takes minutes)")
+    ap.add_argument("--out", type=Path, default=common.OUT, help="output folder (default benchmarks/out)")
     args = ap.parse_args(argv)
     runs, n_sub, rtols = (6, 2, RTOLS[:2]) if args.quick else (args.runs, args.subprocess, RTOLS)
     ks = np.geomspace(3e4, 3e8, runs)
@@ -173,9 +175,12 @@ def main(argv: list[str] | None = None) -> int:
 
     log("accuracy: symdae at the reference levels")
     sym_err = symdae_errors(KS_LEVELS)
-    batch = CasadiBatch()
-    rtol, ladder = matched_rtol(batch, max(sym_err.values()), rtols)
-    casadi: dict[str, Any] = {"matched_rtol": rtol, "ladder": ladder}
+    casadi: dict[str, Any] = {"matched_rtol": None, "ladder": [], "skipped": bool(args.no_casadi)}
+    rtol = None
+    if not args.no_casadi:
+        batch = CasadiBatch()
+        rtol, ladder = matched_rtol(batch, max(sym_err.values()), rtols)
+        casadi.update({"matched_rtol": rtol, "ladder": ladder})
     if rtol is not None:
         built, call, _ = batch.run(ks, rtol)
         casadi.update({"construction_s": built, "call_s": call, "total_s": built + call})
@@ -199,11 +204,13 @@ def main(argv: list[str] | None = None) -> int:
     if rtol is not None:
         rows += [[f"casadi cvodes map({runs}, thread, 2), rtol {rtol:g}: call", common.fmt(casadi["call_s"]), "JIT"],
                  ["  construction + JIT", common.fmt(casadi["construction_s"]), ""]]
+    elif args.no_casadi:
+        rows.append(["casadi cvodes map", "-", "left out (--no-casadi)"])
     else:
         rows.append(["casadi cvodes map", "-", f"no rtol in {rtols} matched {max(sym_err.values()):.3g}"])
     print(common.markdown_table(["quantity", "value [s]", "note"], rows))
     print(f"load average before {load_before}, after {load_after}; {common.machine_line()}")
-    out = common.write_json(common.OUT / "sweep.json", {
+    out = common.write_json(args.out / "sweep.json", {
         "runs": runs, "workers": args.workers, "ks": ks, "method": METHOD, "step": H, "until": T_END, "split": SPLIT,
         "every": EVERY, "library_build_s": build_s, "end_to_end_s": end_to_end, "integration_sum_s": integration, "target_s": target,
         "builds": res.builds, "per_run_overhead_s": overhead, "per_run_overhead_mean_s": overhead_mean, "per_run_overhead_without_build_s": overhead_nobuild,

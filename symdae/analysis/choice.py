@@ -71,6 +71,8 @@ log = logging.getLogger(__name__)
 ACCURACY_FACTOR = 3.0
 #: Predicted errors below this count as equal (round-off of the trial runs).
 ERROR_FLOOR = 1e-12
+#: The candidate whose trial's finest run is the common reference of the others (:func:`trials`).
+REFERENCE_SPLIT = "relinearised"
 #: A trial predicted to cost more operations than this (its three runs) is not run.
 TRIAL_BUDGET = 2e10
 #: A step of the reference backend, counted in operations of the compiled one: this factor
@@ -84,7 +86,7 @@ DEFAULT_STEP = 1e-3
 #: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached analysis's format (bumped when the policy changes).
-CACHE_VERSION = 4
+CACHE_VERSION = 5
 
 
 def _trial_key(split: Split) -> tuple:
@@ -101,7 +103,10 @@ def trials(system: System, method: Method, candidates: Sequence[Candidate], step
     to 1e-10, so the prediction does not depend on which runs it), else on the reference
     backend, counted at :data:`PYTHON_FACTOR` times the compiled cost plus :data:`PYTHON_STEP_OPS`.  Candidates whose three runs
     are predicted to cost more than :data:`TRIAL_BUDGET` operations get a trial marked "not
-    tried"; splits that would run identically share one.
+    tried"; splits that would run identically share one.  ``relinearised`` runs first where
+    it is stable and affordable: its run at ``h/4`` (if its triple converges) is the common
+    reference of the others (:mod:`symdae.analysis.trial`: a frozen split's own finer runs can
+    share its error).
     """
     compiled = backends.resolved("compiled") == "compiled"
     stable = [c for c in candidates if _stable(c, step)]
@@ -113,7 +118,8 @@ def trials(system: System, method: Method, candidates: Sequence[Candidate], step
     steps = trial_steps(step, preliminary, max(affordable, default=math.inf))
     out: dict[str, Trial] = {}
     done: dict[tuple, Trial] = {}
-    for c in stable:
+    reference = None
+    for c in sorted(stable, key=lambda c: c.name != REFERENCE_SPLIT):
         key = _trial_key(c.split)
         if key in done:
             out[c.name] = done[key]
@@ -124,7 +130,9 @@ def trials(system: System, method: Method, candidates: Sequence[Candidate], step
                                 failure=f"not tried: its trial would cost about {ops:.2g} operations on the {where[c.name]} "
                                         f"backend ({c.cost.total:.3g} per step), above the analysis's budget {TRIAL_BUDGET:.2g}")
             continue
-        trial = run_trial(system, method, c.split, step, steps, where[c.name])
+        trial = run_trial(system, method, c.split, step, steps, where[c.name], reference)
+        if c.name == REFERENCE_SPLIT and trial.failure is None and math.isfinite(trial.error):
+            reference = trial.fine
         done[key] = out[c.name] = trial
     return out
 

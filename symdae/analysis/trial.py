@@ -28,6 +28,16 @@ frozen at ``t0`` as they would in the run.  ``K`` is at most :data:`TRIAL_MAX_ST
 :data:`TRIAL_WINDOW_OPS` operations (a small model at a small step: Van der Pol at
 ``h = 1e-4`` needs 10 000 steps to reach the fold, which 2000 steps missed).
 
+A candidate's own finer runs can share its error: a split frozen at ``t0`` whose ``S`` has
+drifted from ``J`` errs alike at ``h``, ``h/2`` and ``h/4`` while the steps are far from
+resolving the drift (the rotor at Ks = 3e8, h = 1e-2: ``full``'s triple predicted 2.7e-6 over
+all states in [0, 1] where its error against a fine run was 2.8e-2, 4.8e-4 on the lag angles
+over 10 s).  So the analysis passes a *common reference* where it has one (the ``h/4`` run of
+``relinearised``, whose ``S = J(t_n, x_n)`` follows the drift, :func:`symdae.analysis.choice.trials`),
+and a candidate's predicted error is the larger of its Richardson estimate and its run's
+distance from that reference (the reference's own error, about ``4^-p`` of its run at ``h``,
+bounds how small a distance can be told apart).
+
 The prediction is an estimate, not a bound: order reduction (an error ``~ h^q`` with
 ``q < p``) makes it low by ``(1 - 4^-p) / (1 - 4^-q)`` (at most 1.33 for ``q >= 1``), and a
 longer run can accumulate more than the window shows.
@@ -37,7 +47,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -82,6 +92,9 @@ class Trial:
         Newton iterations per stage in the run at ``h`` (for the cost prediction).
     wall_s
         Integration time of the three runs (information only: the choice never uses timings).
+    fine
+        The states of the run at ``h/4`` on the window's grid (not cached; the common reference
+        of the other candidates when this is ``relinearised``'s trial), or None.
     """
 
     h: float
@@ -91,6 +104,7 @@ class Trial:
     failure: str | None = None
     newton_per_stage: float = 1.0
     wall_s: float = 0.0
+    fine: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def window(self) -> float:
@@ -119,12 +133,16 @@ def trial_steps(h: float, preliminary: float, ops_per_step: float = math.inf) ->
     return int(min(cap, max(TRIAL_MIN_STEPS, k)))
 
 
-def triple_error(runs: tuple[np.ndarray, np.ndarray, np.ndarray], order: int) -> tuple[float, float, str | None]:
+def triple_error(runs: tuple[np.ndarray, np.ndarray, np.ndarray], order: int,
+                 reference: np.ndarray | None = None) -> tuple[float, float, str | None]:
     """Richardson's estimate of the error of the first of three runs at ``h``, ``h/2``, ``h/4``
     (states on the same grid), thesis and stacked convention, and why it is not an estimate
-    (the runs do not converge) or None (module docstring)."""
+    (the runs do not converge) or None (module docstring); with a common ``reference`` (states
+    on the same grid), the larger of that estimate and the first run's distance from it."""
     coarse, mid, fine = runs
     keep = np.any(mid != 0.0, axis=0) & np.any(fine != 0.0, axis=0)
+    if reference is not None:
+        keep &= np.any(reference != 0.0, axis=0)
     if not np.any(keep):
         return 0.0, 0.0, None
     coarse, mid, fine = coarse[:, keep], mid[:, keep], fine[:, keep]
@@ -134,11 +152,17 @@ def triple_error(runs: tuple[np.ndarray, np.ndarray, np.ndarray], order: int) ->
     if d1 > ROUNDOFF and not d1 >= CONVERGENCE_RATIO * d2:
         return math.inf, math.inf, (f"the runs at h, h/2, h/4 do not converge (differences {d1:.2g} and {d2:.2g}, "
                                     f"relative RMS): the step does not resolve the dynamics")
-    return err.thesis * scale, err.stacked * scale, None
+    thesis, stacked = err.thesis * scale, err.stacked * scale
+    if reference is not None:
+        far = rms_errors(coarse, reference[:, keep])
+        thesis, stacked = max(thesis, far.thesis), max(stacked, far.stacked)
+    return thesis, stacked, None
 
 
-def run_trial(system: System, method: Method, split: Split, h: float, steps: int, backend: str = "compiled") -> Trial:
-    """The step triple of ``split`` at ``h`` over ``steps`` steps from ``(t0, x0)`` (module docstring).
+def run_trial(system: System, method: Method, split: Split, h: float, steps: int, backend: str = "compiled",
+              reference: np.ndarray | None = None) -> Trial:
+    """The step triple of ``split`` at ``h`` over ``steps`` steps from ``(t0, x0)`` (module
+    docstring), measured also against a common ``reference`` (states on the window's grid) if given.
 
     Runs through the runtime directly (:func:`~symdae.runtime.plan.make_plan`), not through
     :func:`symdae.simulate.simulate`, which sits downstream of the analysis.
@@ -158,6 +182,8 @@ def run_trial(system: System, method: Method, split: Split, h: float, steps: int
         return Trial(h, steps, math.inf, math.inf, failure=msg, wall_s=wall)
     if len({r.x.shape for r in runs}) != 1:  # a shortened last step would misalign the grids
         raise ValueError(f"trial grids differ: {[r.x.shape for r in runs]}")
-    error, stacked, why = triple_error(tuple(r.x for r in runs), method.order)
+    if reference is not None and reference.shape != runs[0].x.shape:
+        raise ValueError(f"trial reference grid {reference.shape} differs from the runs' {runs[0].x.shape}")
+    error, stacked, why = triple_error(tuple(r.x for r in runs), method.order, reference)
     newton = runs[0].newton_iterations / max(1, steps * method.stage_count)
-    return Trial(h, steps, error, stacked, why, float(newton), wall)
+    return Trial(h, steps, error, stacked, why, float(newton), wall, runs[2].x)

@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     trial = next((c.trial for c in rep.candidates if c.trial is not None), None)
     if trial is not None:
         print(f"  error at h: predicted relative RMS error (Definition A.3.5, mean over the states) of the run at h = "
-              f"{rep.step:g}, from the steps h, h/2, h/4 over t0 .. t0 + {trial.window:.3g} ({trial.steps} steps); "
+              f"{rep.step:g}, from the steps h, h/2, h/4 over t0 .. t0 + {trial.window:.3g} ({trial.steps} steps), and at "
+              f"least the run's distance from relinearised's run at h/4 where that converged; "
               f"'unstable': h > h_max, not run")
     print(f"  ops/step: predicted floating-point operations per step in the compiled stepper (model functions, "
           f"coefficients, tracking; the cheapest candidate costs {cheapest:.3g}); trials above {TRIAL_BUDGET:.2g} "

@@ -93,7 +93,11 @@ def connect(engine: Engine) -> Iterator[Client | None]:
             yield client
         return
     if engine.workers is not None:
-        with LocalCluster(n_workers=int(engine.workers), threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+        # silence_logs: the embedded cluster's own log lines stay out of the user's terminal, including a worker's
+        # "Failed to communicate with scheduler during heartbeat" when a loaded machine closes the scheduler first;
+        # failures reach the sweep as exceptions (KilledWorker, a chunk's error), not as log lines.
+        with LocalCluster(n_workers=int(engine.workers), threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=logging.CRITICAL) as cluster, \
                 Client(cluster, set_as_default=False) as client:
             log.info("started a LocalCluster of %d workers at %s", engine.workers, cluster.scheduler_address)
             yield client

@@ -154,3 +154,18 @@ def test_a_step_that_cannot_resolve_hires_says_so(caplog: pytest.LogCaptureFixtu
     assert "the step h = 100 is not usable" in text and "use a smaller step" in text
     assert "does not resolve the dynamics" in text
     assert sol.predicted_error is None or not sol.predicted_error < 1e-2
+
+
+
+def test_a_frozen_split_that_drifts_is_measured_against_the_common_reference() -> None:
+    """The rotor at Ks = 3e8, h = 1e-2 (issue 20's note, criterion (a) missed by 350x): full's own
+    runs at h, h/2, h/4 agree (Richardson: 2.7e-6 over all states) while its error against a
+    fine run is 2.8e-2, and 4.8e-4 on the lag angles over 10 s where dominant has 1.4e-6.
+    Against relinearised's run at h/4, the common reference, the analysis sees it and picks a
+    split that follows the solution."""
+    system = load(ROOT / "models" / "rotor.toml", Ks=3e8)
+    rep = analyze(system, "heerk4", step=1e-2)
+    by = {c.name: c for c in rep.candidates}
+    assert by["full"].trial.error > 1e-2
+    assert rep.chosen_candidate.split.tracking is not None
+    assert rep.chosen_candidate.trial.error < 1e-3

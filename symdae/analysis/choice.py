@@ -86,7 +86,7 @@ DEFAULT_STEP = 1e-3
 #: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached analysis's format (bumped when the policy changes).
-CACHE_VERSION = 5
+CACHE_VERSION = 6
 
 
 def _trial_key(split: Split) -> tuple:

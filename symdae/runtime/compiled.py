@@ -117,7 +117,7 @@ class Integrator:
         if rc:
             raise SolverError(f"the compiled stepper cannot run this split (sd_integrator_init returned {rc}): a split that "
                               "follows the solution needs the generated partial Jacobians (models up to TRACK_NX_MAX "
-                              "states), a rank of at most 2 and an update interval of at least 1")
+                              "states), a rank of at most SD_RANK_MAX = 16 and an update interval of at least 1")
         self.report = SdReport.from_address(lib.sd_report_of(self.address))
         self.x = np.ctypeslib.as_array((C.c_double * n_x).from_address(lib.sd_state_x(self.address)))
         self.y = np.ctypeslib.as_array((C.c_double * max(n_y, 1)).from_address(lib.sd_state_y(self.address)))

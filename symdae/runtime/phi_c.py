@@ -165,7 +165,7 @@ class PhiKernel:
         r = hL.shape[0]
         sigma = np.empty(tab.n_entry)
         D = np.empty((tab.n_entry, r, r))
-        work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r)
+        work = np.empty(len(tab.c) * (tab.pmax + 2) * r * r + self.work_matrices * r * r)  # SD_PHI_LOWRANK_WORK
         st, _keep = tableau_struct(tab)
         self._check(self.lib.sd_phi_coeffs_lowrank(C.addressof(st), r, _d(hL), _d(sigma), _d(D), _d(work)),
                     "sd_phi_coeffs_lowrank")

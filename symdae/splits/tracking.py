@@ -27,8 +27,9 @@ from symdae.structure import reduced_jacobian_at
 DOMINANT_GAP = 4.0
 #: Subspace iterations per update of a dominant split (from the previous update's bases).
 DOMINANT_ITERATIONS = 1
-#: Largest rank of a dominant split (``SD_RANK_MAX`` of sd_stepper.h).
-RANK_MAX = 2
+#: Largest rank of a dominant split (``SD_RANK_MAX`` of sd_stepper.h): whole clusters of
+#: near-equal moduli (four blades give four at a time) up to 16.
+RANK_MAX = 16
 
 
 def dominant_rank(J: np.ndarray) -> int:

@@ -63,7 +63,7 @@ DRAWS = 3
 #: Fewer draws for the models whose runs are expensive in the reference backend (or that run
 #: the split analysis per draw): parameters are run-time inputs, so a draw costs runs, not builds.
 DRAWS_OF = {"robertson.toml": 1, "elastic_rotor.py": 1, "beam_rotor.py": 1, "rotor_monolithic.toml": 2, "rotor.toml": 2, "heat.py": 2,
-            "hires.toml": 1, "pollution.toml": 1, "orego.toml": 1, "vdp.toml": 1, "drivetrain.toml": 1, "chain.py": 1}
+            "hires.toml": 1, "pollution.toml": 1, "orego.toml": 1, "vdp.toml": 1, "drivetrain.toml": 1, "chain.py": 1, "transport.py": 1}
 #: Robertson in its first 20 steps: the output y3 = 1 - y1 - y2 is ~1e-8 and computed by
 #: cancellation, so its round-off (1e-16 absolute) is ~1e-8 of its magnitude; the backends'
 #: independent phi-functions (``full`` split) move y1 in its last digits: measured 1.5e-7 of
@@ -120,6 +120,8 @@ CASES["orego.toml"] = (st.fixed_dictionaries({
 CASES["vdp.toml"] = (st.fixed_dictionaries({"mu": st.floats(10.0, 1e3), "x1_0": st.floats(1.5, 2.5)}), [1e-4, 2e-4])
 CASES["drivetrain.toml"] = (st.fixed_dictionaries({
     "ks": st.floats(min_value=4.0, max_value=6.0).map(lambda e: float(10.0**e)), "n": st.floats(2.0, 8.0)}), [1e-5, 2e-5])
+CASES["transport.py"] = (st.fixed_dictionaries({
+    "n": st.just(12), "v": st.floats(0.5, 2.0), "D": st.floats(0.002, 0.01), "k": st.floats(0.5, 4.0)}), [1e-3, 2e-3])
 CASES["chain.py"] = (st.fixed_dictionaries({"n": st.just(15), "k": st.floats(1e5, 1e6)}), [1e-4, 2e-4])
 if (MODELS / "heat.py").is_file():
     CASES["heat.py"] = (st.fixed_dictionaries({

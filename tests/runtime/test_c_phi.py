@@ -403,6 +403,40 @@ def test_lowrank_phi_equals_dense_phi(kernel: PhiKernel) -> None:
             check(regime, got[None], mp_reference(c * hS, k)[k][None])
 
 
+def _oscillator_core(r: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+    """An ``r x r`` core like a cluster of damped stiff modes: pairs ``-zeta w +- i w`` (and a
+    real mode for odd ``r``) of moduli up to ``scale``, in a well-conditioned basis."""
+    D = np.zeros((r, r))
+    for k in range(0, r - 1, 2):
+        w = scale * (0.7 + 0.3 * rng.random())
+        D[k:k + 2, k:k + 2] = [[-0.05 * w, w], [-w, -0.05 * w]]
+    if r % 2:
+        D[-1, -1] = -scale * rng.random()
+    return _similar(rng, D, 0.3)
+
+
+@pytest.mark.parametrize("r", [3, 4, 8, 16])
+def test_lowrank_phi_of_a_cluster_equals_dense_phi(kernel: PhiKernel, r: int) -> None:
+    """Ranks above 2 (whole clusters of near-equal moduli, issue 22): ``sd_phi_coeffs_lowrank``
+    lifted by ``V``, ``W`` equals the dense phi-functions of ``hS = V hL W^T``, to 1e-10 over
+    ``||hL||`` from 0.1 to 300: against 40-digit references for r = 3 and 4, against the dense
+    kernel (itself checked against them above) for r = 8 and 16."""
+    terms = [(0, 1.0), (1, 0.5), (3, 1 / 3), (4, 2 / 3)]
+    tab = pack_entries(1, [phi(k, c) for k, c in terms])
+    rng = np.random.default_rng(40 + r)
+    n = r + 3
+    for scale in (0.1, 5.0, 300.0):
+        hL = _oscillator_core(r, scale, rng)
+        V, W = _lowrank_factors(n, r, rng)
+        hS = V @ hL @ W.T
+        sigma, D = kernel.coeffs_lowrank(tab, hL)
+        dense = kernel.coeffs_dense(tab, hS) if r > 4 else None
+        for e, (k, c) in enumerate(terms):
+            got = sigma[e] * np.eye(n) + V @ D[e] @ W.T
+            want = mp_reference(c * hS, k)[k] if dense is None else dense[e]
+            check(f"low rank r={r} (||hL|| ~ {scale:g})", got[None], want[None], tol=1e-10)
+
+
 @pytest.mark.parametrize("method", _methods(), ids=lambda m: m.name)
 def test_lowrank_coefficients_equal_method_coefficients(kernel: PhiKernel, method: Method) -> None:
     tab = pack_method(method)

@@ -418,11 +418,11 @@ int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* 
 }
 
 int sd_phi_coeffs_lowrank(const sd_tableau* tab, int r, const double* hL, double* sigma, double* D, double* work) {
-    if ((r != 1 && r != 2) || tab->pmax < 0 || tab->pmax + 1 > SD_PHI_PMAX) return SD_PHI_EINVAL;
+    if (r < 1 || r > SD_PHI_RANK_MAX || tab->pmax < 0 || tab->pmax + 1 > SD_PHI_PMAX) return SD_PHI_EINVAL;
     const int p = tab->pmax + 1;
     const long rr = (long)r * r, per_c = (long)(p + 1) * rr;
     double* table = work;
-    const int rc = sd_phi_table(r, p, hL, tab->nc, tab->c, table, 0);
+    const int rc = sd_phi_table(r, p, hL, tab->nc, tab->c, table, work + (long)tab->nc * per_c);
     if (rc) return rc;
     for (int e = 0; e < SD_TAB_NENTRY(tab->ns) + tab->nerr; ++e) {
         double* out = D + e * rr;
@@ -449,6 +449,7 @@ long sd_phi_constants(const sd_constant** table) {
     static const sd_constant constants[] = {
         SD_CONSTANT(SD_PHI_PMAX), SD_CONSTANT(SD_PHI_NCMAX), SD_CONSTANT(SD_PHI_NDEG), SD_CONSTANT(SD_PHI_OK),
         SD_CONSTANT(SD_PHI_EINVAL), SD_CONSTANT(SD_PHI_ENONFINITE), SD_CONSTANT(SD_PHI_WORK_MATRICES),
+        SD_CONSTANT(SD_PHI_RANK_MAX),
     };
     *table = constants;
     return (long)(sizeof constants / sizeof constants[0]);

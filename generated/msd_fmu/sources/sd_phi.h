@@ -41,6 +41,8 @@
 
 /* Workspace (doubles) of sd_phi_dense and sd_phi_table for an n x n argument. */
 #define SD_PHI_WORK_MATRICES 7
+/* Largest rank of sd_phi_coeffs_lowrank (closed forms up to 2, the dense kernel above). */
+#define SD_PHI_RANK_MAX 16
 #define SD_PHI_WORK(n) ((long)SD_PHI_WORK_MATRICES * (n) * (n))
 
 /* Number of tableau entries of an s-stage method, and the index of each entry. */
@@ -56,7 +58,7 @@
 /* Workspace (doubles) of sd_phi_coeffs_dense (n x n blocks) and sd_phi_coeffs_lowrank
  * (r x r cores) for a tableau with nc scalings and largest phi index pmax. */
 #define SD_PHI_COEFFS_WORK(n, nc, pmax) ((long)(nc) * ((pmax) + 1) * (n) * (n) + SD_PHI_WORK(n))
-#define SD_PHI_LOWRANK_WORK(r, nc, pmax) ((long)(nc) * ((pmax) + 2) * (r) * (r))
+#define SD_PHI_LOWRANK_WORK(r, nc, pmax) ((long)(nc) * ((pmax) + 2) * (r) * (r) + SD_PHI_WORK(r))
 
 /* A method's coefficients as flat data: entry e is
  *     sum_{t = start[e]}^{start[e+1]-1}  w[t] * phi_{k[t]}(c[ic[t]] hS).
@@ -101,7 +103,7 @@ int sd_phi_2x2(int p, const double* Z, double* phi);
  * work: SD_PHI_COEFFS_WORK(n, nc, pmax). */
 int sd_phi_coeffs_dense(const sd_tableau* tab, int n, const double* hS, double* E, double* A, double* B, double* work);
 
-/* Low-rank form, hS = V (hL) W^T with W^T V = I_r, r = 1 or 2: since
+/* Low-rank form, hS = V (hL) W^T with W^T V = I_r, 1 <= r <= SD_PHI_RANK_MAX: since
  *     phi_k(c hS) = I/k! + V (phi_k(c hL) - I/k!) W^T = I/k! + V (c hL) phi_{k+1}(c hL) W^T,
  * every entry is  sigma[e] I + V D_e W^T  with sigma[e] = sum_t w_t / k_t! and
  * D_e = sum_t w_t (c_t hL) phi_{k_t + 1}(c_t hL)  (no cancellation for small hL).

@@ -69,8 +69,10 @@ static int lu_factor(int n, double* a, int* piv, double* rs, double* cs) {
         }
         piv[k] = p;
         if (!(best > tiny)) return 1;
+        /* LINPACK's convention (dgefa), which lu_solve and lu_solve_t follow: the interchange moves
+         * the columns from k on; the multipliers of the earlier columns stay where they were computed. */
         if (p != k)
-            for (int j = 0; j < n; ++j) { double tmp = a[k + j * n]; a[k + j * n] = a[p + j * n]; a[p + j * n] = tmp; }
+            for (int j = k; j < n; ++j) { double tmp = a[k + j * n]; a[k + j * n] = a[p + j * n]; a[p + j * n] = tmp; }
         double inv = 1.0 / a[k + k * n];
         for (int i = k + 1; i < n; ++i) a[i + k * n] *= inv;
         for (int j = k + 1; j < n; ++j) {
@@ -469,10 +471,24 @@ static int update_dominant(sd_integrator* it, int iterations) {
         memcpy(it->tr_Wb, PW, sizeof(double) * n * r);
         if (orthonormalise(n, r, it->tr_Vb, R) || orthonormalise(n, r, it->tr_Wb, 0)) return 1;
     }
-    /* L = R L0 R^-1 (R upper triangular). */
+    /* L = R L0 R^-1 (R upper triangular); closed forms for r <= 2. */
     double* L = it->tr_L;
     if (r == 1) {
         L[0] = L0[0];
+    } else if (r > 2) {
+        /* T = R L0, then each row l of L solves l R = t (forward substitution with R^T). */
+        for (int a = 0; a < r; ++a)
+            for (int b = 0; b < r; ++b) {
+                double acc = 0.0;
+                for (int k = a; k < r; ++k) acc += R[a * r + k] * L0[k * r + b];
+                L[a * r + b] = acc;
+            }
+        for (int a = 0; a < r; ++a)
+            for (int b = 0; b < r; ++b) {
+                double acc = L[a * r + b];
+                for (int k = 0; k < b; ++k) acc -= L[a * r + k] * R[k * r + b];
+                L[a * r + b] = acc / R[b * r + b];
+            }
     } else {
         const double i00 = 1.0 / R[0], i11 = 1.0 / R[3], i01 = -R[1] * i00 * i11;
         const double Ri[4] = {i00, i01, 0.0, i11};
@@ -490,6 +506,23 @@ static int update_dominant(sd_integrator* it, int iterations) {
             for (int i = 0; i < n; ++i) mm += it->tr_Wb[i * r + a] * it->tr_Vb[i * r + b];
             M[a * r + b] = mm;
         }
+    if (r > 2) {
+        /* Each row of Wt is D^-1 (M^-1 Wb_i^T)^T: an LU of M (column-major), one solve per row. */
+        double Mc[SD_RANK_MAX * SD_RANK_MAX], rs[SD_RANK_MAX], cs[SD_RANK_MAX], z[SD_RANK_MAX];
+        int piv[SD_RANK_MAX];
+        for (int a = 0; a < r; ++a)
+            for (int b = 0; b < r; ++b) Mc[a + b * r] = M[a * r + b];
+        if (lu_factor(r, Mc, piv, rs, cs)) return 1;
+        for (int i = 0; i < n; ++i) {
+            for (int a = 0; a < r; ++a) z[a] = it->tr_Wb[i * r + a];
+            lu_solve(r, Mc, piv, rs, cs, z);
+            for (int a = 0; a < r; ++a) {
+                it->tr_Wt[i * r + a] = z[a] / it->tr_d[i];
+                it->tr_V[i * r + a] = it->tr_d[i] * it->tr_Vb[i * r + a];
+            }
+        }
+        return 0;
+    }
     if (r == 1) {
         if (!(fabs(M[0]) > 1e-12)) return 1;
         Mi[0] = 1.0 / M[0];

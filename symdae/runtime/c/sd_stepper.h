@@ -37,7 +37,7 @@
 #include "sd_phi.h"
 
 /* Largest rank of a dominant split (the closed-form 2 x 2 inverses of update_dominant). */
-#define SD_RANK_MAX 2
+#define SD_RANK_MAX 16
 /* Most coefficient sets an integrator caches (one per step size, least recently used replaced). */
 #define SD_NSLOT_MAX 16
 /* Steps of the step lattice per factor of two (sd_controller.lattice). */

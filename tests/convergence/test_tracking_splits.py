@@ -114,7 +114,7 @@ def test_bad_tracking_options() -> None:
     with pytest.raises(SplitError, match="update_every must be a positive integer"):
         make_split(s, "dominant", update_every=0)
     with pytest.raises(SplitError, match="largest supported rank"):
-        make_split(s, "dominant", rank=3)
+        make_split(s, "dominant", rank=17)  # RANK_MAX = 16
 
 
 @pytest.mark.parametrize("backend", ["compiled", "python"])

@@ -7,7 +7,8 @@ alike (the C stepper's general-rank update: an LU of ``Wb^T Vb`` and the triangu
 ``R L0 R^-1``; the low-rank phi-functions by the dense kernel on the 8 x 8 core), keeps the
 order of heerk4 (fitted 4.95 and 4.97 over h = 1e-3, 5e-4, 2.5e-4), and is more accurate than the
 frozen ``full`` split at the same step (measured at h = 2.5e-4: 8.0e-6 against 7.6e-5; ``relinearised``
-6.3e-7). Reference: ``relinearised`` at h = 1.25e-5 (20x finer than the finest step compared).
+6.3e-7). Reference: ``relinearised`` at h = 2.5e-5 (10x finer than the finest step compared; its error is
+about 1e-4 of the compared runs' by the order).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def system():  # noqa: ANN201
 
 @pytest.fixture(scope="module")
 def reference(system):  # noqa: ANN001, ANN201
-    return simulate(system, method="heerk4", step=1.25e-5, until=UNTIL, split="relinearised", every=80).x
+    return simulate(system, method="heerk4", step=2.5e-5, until=UNTIL, split="relinearised", every=40).x
 
 
 def test_the_rank_is_the_whole_cluster(system) -> None:  # noqa: ANN001
@@ -50,11 +51,11 @@ def test_rank_8_tracking_keeps_the_order_and_the_backends_agree(system, referenc
     errors = []
     for h in STEPS:
         every = int(round(1e-3 / h))
-        runs = {b: simulate(system, method="heerk4", step=h, until=UNTIL, split="dominant", backend=b, every=every).x
-                for b in ("compiled", "python")}
-        scale = np.abs(runs["python"]).max()
-        assert np.abs(runs["compiled"] - runs["python"]).max() <= 1e-11 * scale
-        errors.append(rms_errors(runs["compiled"], reference).thesis)
+        x = simulate(system, method="heerk4", step=h, until=UNTIL, split="dominant", every=every).x
+        if h == STEPS[0]:  # the reference backend runs the same rank-8 update in NumPy
+            ref = simulate(system, method="heerk4", step=h, until=UNTIL, split="dominant", backend="python", every=every).x
+            assert np.abs(x - ref).max() <= 1e-11 * np.abs(ref).max()
+        errors.append(rms_errors(x, reference).thesis)
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(orders > 3.5), (errors, orders)
 

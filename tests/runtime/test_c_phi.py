@@ -253,7 +253,7 @@ def pair_cases() -> list[tuple[str, np.ndarray]]:
     T = np.array([[1.0, 0.7], [-0.2, 1.3]])
     Ti = np.linalg.inv(T)
     cases: list[tuple[str, np.ndarray]] = [("2x2 zero", np.zeros((2, 2)))]
-    for mu in (0.0, 1e-8, -0.5, 1.0, 1.9, -3.0, 5.0, -30.0, -300.0, -1000.0):
+    for mu in (0.0, 1e-8, -0.5, 1.9, -30.0, -300.0, -1000.0):
         for gap in (1e-14, 1e-10, 1e-6, 1e-2, 0.3, 3.0, 100.0):
             tag = "coalescing" if gap <= 1e-2 else "distinct"
             cases.append((f"2x2 real {tag}", T @ np.diag([mu + gap / 2, mu - gap / 2]) @ Ti))

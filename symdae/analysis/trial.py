@@ -141,10 +141,11 @@ def triple_error(runs: tuple[np.ndarray, np.ndarray, np.ndarray], order: int,
     on the same grid), the larger of that estimate and the first run's distance from it."""
     coarse, mid, fine = runs
     keep = np.any(mid != 0.0, axis=0) & np.any(fine != 0.0, axis=0)
-    if reference is not None:
-        keep &= np.any(reference != 0.0, axis=0)
+    # the distance from the reference over the states that move in it (relative errors need a non-zero reference)
+    near = None if reference is None else np.any(reference != 0.0, axis=0)
     if not np.any(keep):
         return 0.0, 0.0, None
+    full_coarse = coarse
     coarse, mid, fine = coarse[:, keep], mid[:, keep], fine[:, keep]
     err = rms_errors(coarse, fine)
     scale = 1.0 / (1.0 - 4.0 ** (-order))
@@ -153,8 +154,8 @@ def triple_error(runs: tuple[np.ndarray, np.ndarray, np.ndarray], order: int,
         return math.inf, math.inf, (f"the runs at h, h/2, h/4 do not converge (differences {d1:.2g} and {d2:.2g}, "
                                     f"relative RMS): the step does not resolve the dynamics")
     thesis, stacked = err.thesis * scale, err.stacked * scale
-    if reference is not None:
-        far = rms_errors(coarse, reference[:, keep])
+    if reference is not None and np.any(near):
+        far = rms_errors(full_coarse[:, near], reference[:, near])
         thesis, stacked = max(thesis, far.thesis), max(stacked, far.stacked)
     return thesis, stacked, None
 

@@ -19,7 +19,7 @@ import scipy.linalg as sla
 from symdae.errors import SplitError
 from symdae.model.system import System
 from symdae.splits.types import Split, SplitKind, Tracking
-from symdae.structure import reduced_jacobian_at
+from symdae.structure import equilibrate, reduced_jacobian_at
 
 
 #: A dominant part of rank r needs |lambda_r| >= DOMINANT_GAP |lambda_{r+1}| (eigenvalues of
@@ -146,9 +146,22 @@ def track_dominant(J: np.ndarray, d: np.ndarray, Vb: np.ndarray, Wb: np.ndarray,
         Wb, _ = _orthonormalise(B.T @ Wb)
         L = R @ L0 @ np.linalg.inv(R)
     M = Wb.T @ Vb
-    if abs(np.linalg.det(M)) <= 1e-12:
+    if _degenerate(M):
         raise SplitError("dominant split: the left and right dominant subspaces became orthogonal")
     return DominantPart(Vb, Wb, L, d[:, None] * Vb, (Wb @ np.linalg.inv(M).T) / d[:, None])
+
+
+def _degenerate(M: np.ndarray) -> bool:
+    """The test of ``update_dominant`` (sd_stepper.c) on ``M = Wb^T Vb``: ``|det M| <= 1e-12`` for
+    ``r <= 2``; above, a pivot below 1e-14 in the LU with partial pivoting of ``M`` equilibrated by
+    powers of two (``lu_factor``)."""
+    if M.shape[0] <= 2:
+        return not abs(np.linalg.det(M)) > 1e-12
+    _, _, B = equilibrate(M)
+    if not np.all(np.isfinite(B)):
+        return True
+    lu, _ = sla.lu_factor(B, check_finite=False)
+    return not bool(np.min(np.abs(np.diag(lu))) > 1e-14)
 
 
 def split_relinearised(system: System, t: float | None = None, x: np.ndarray | None = None, update_every: int = 1,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import io
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -126,3 +127,48 @@ def test_the_bundle_runs_a_relinearised_split_at_new_parameters(tmp_path):
     sol = simulate(system, method="heerk4", step=H, until=2.0, split="relinearised")
     assert data.shape == (len(sol.t), 1 + system.n_x + system.n_y)
     assert _max_rel(data[:, 1:1 + system.n_x], sol.x) < 1e-10
+
+
+def test_reading_the_fmu_after_a_refused_parameter_does_not_crash(tmp_path):
+    """After initialisation refuses a fixed parameter, the instance is in the error state; reading a
+    variable there must not touch an integrator that was never set (it read through NULL before:
+    a segmentation fault). Run in its own process, so that a crash fails this test only."""
+    system = load("models/rotor.toml")
+    fmu = write_fmu(export_plan(system, RunOptions("heerk4", 1e-3, 1.0), "full"), tmp_path / "full.fmu", stop_time=1.0)
+    script = f"""
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description({str(fmu)!r})
+vr = {{v.name: v.valueReference for v in md.modelVariables}}
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract({str(fmu)!r}), modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="full")
+slave.instantiate()
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.setReal([vr["Ks"]], [3e6])
+try:
+    slave.exitInitializationMode()
+    raise SystemExit("initialisation accepted a parameter the split depends on")
+except Exception as exc:
+    if isinstance(exc, SystemExit):
+        raise
+print("read", len(slave.getReal([vr["blades.phi1"]])))
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    assert "read 1" in proc.stdout
+
+
+def test_a_start_state_refines_the_dominant_bases(tmp_path):
+    """The exported dominant bases belong to the exported initial state: another start value of a
+    state refines them (sd_sim_refine), and the run stays accurate."""
+    plan = export_plan(load("models/rotor.toml"), RunOptions("heerk4", H, 2.0))
+    fmu = write_fmu(plan, tmp_path / "rotor.fmu", stop_time=2.0)
+    start = {"blades.phi1": 0.02}
+    res = fmpy.simulate_fmu(str(fmu), stop_time=2.0, output_interval=H, output=list(LAGS), start_values=start)
+    system = load("models/rotor.toml")
+    x0 = system.x0.copy()
+    x0[system.x_names.index("blades.phi1")] = 0.02
+    fine = simulate(system, method="heerk4", step=1e-3, until=2.0, split="relinearised", x0=x0, every=10)
+    err = rms_errors(np.column_stack([res[n] for n in LAGS]), np.column_stack([fine[n] for n in LAGS]))
+    assert err.thesis < 1e-4, err

@@ -104,7 +104,9 @@ static fmi2Status solver_failure(fmu* f) {
             return fmi2Error;
         }
         case SD_FAIL_SPLIT:
-            snprintf(msg, sizeof(msg), "the phi-functions of h S for these parameter values cannot be formed (S is not finite)");
+            snprintf(msg, sizeof(msg), "the phi-functions of h S for these parameter values cannot be formed, or the split "
+                     "that follows the solution broke down (S, the partial Jacobians or the tracked bases are not finite, "
+                     "or the bases degenerated)");
             break;
         default:
             snprintf(msg, sizeof(msg), "simplified Newton did not converge in %d iterations %s, worst output '%s' = %.3g",
@@ -156,6 +158,9 @@ static fmi2Status set_up(fmu* f) {
     for (int k = 0; k < SD_NU; ++k) sd_sim_set_u(&f->sim, k, f->u0[k]);
     f->sim.t = f->sim.t_start = f->start_time;
     if (sd_sim_update_outputs(&f->sim)) return solver_failure(f);
+    /* inputs or a start time other than the exported ones: a dominant split's bases follow them */
+    if ((SD_NU && memcmp(f->u0, sd_default_u, sizeof(double) * SD_NU) != 0) || f->start_time != sd_t0)
+        if (sd_sim_refine(&f->sim)) return solver_failure(f);
     f->sim_stale = 0;
     f->outputs_stale = 0;
     return fmi2OK;

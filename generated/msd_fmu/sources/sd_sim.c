@@ -33,7 +33,6 @@ static int changed_fixed(const double* p) {
 int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const double* p) {
     memset(sim, 0, sizeof(*sim));
     sim->bad_p = p ? changed_fixed(p) : -1;
-    if (sim->bad_p >= 0) return SD_SIM_FIXED_PARAMETER;
     sim->t = sim->t_start = sd_t0;
     memcpy(sim->p, p ? p : sd_default_p, sizeof(double) * SD_NP);
     if (SD_NU) memcpy(sim->u, sd_default_u, sizeof(double) * SD_NU);
@@ -49,6 +48,7 @@ int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const
     sim->integ = (sd_integrator*)memory;
     int rc = sd_integrator_init(sim->integ, bytes, &sd_the_model, &sd_the_method, &sim->split, 1);
     if (rc) return rc;
+    if (sim->bad_p >= 0) return SD_SIM_FIXED_PARAMETER;  /* after the init: sd_sim_x, sd_sim_fail stay valid */
     sd_set_options(sim->integ, &sd_the_options);
     sd_set_data(sim->integ, sim->p, &sim->inputs);
     /* The baked coefficients, or those of the new S(p) (their error weights are not used by
@@ -61,10 +61,12 @@ int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const
     /* Full Newton (Jacobian refreshed every iteration) from the stored consistent y0; the
      * divergence limits as symdae.runtime.plan.blowup_limit, for this x0 and y0. */
     if ((rc = sd_reset(sim->integ, sim->t, sim->x0, sd_default_y0))) return rc;
-    /* A dominant split's exported bases belong to the exported parameter values. */
-    if (memcmp(sim->p, sd_default_p, sizeof(double) * SD_NP) != 0) rc = sd_refine_split(sim->integ, SD_REFINE_ITERATIONS);
+    /* A dominant split's exported bases belong to the exported parameters and initial state. */
+    if (x0 || memcmp(sim->p, sd_default_p, sizeof(double) * SD_NP) != 0) rc = sd_sim_refine(sim);
     return rc;
 }
+
+int sd_sim_refine(sd_sim* sim) { return sd_refine_split(sim->integ, SD_REFINE_ITERATIONS); }
 
 int sd_sim_init(sd_sim* sim, void* memory, long bytes, const double* x0) { return sd_sim_init_p(sim, memory, bytes, x0, 0); }
 

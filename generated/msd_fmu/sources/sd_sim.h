@@ -21,7 +21,8 @@
  * the declared split recomputes S(p) and, when it differs from the baked one, the
  * phi-function coefficients in C (sd_coefficients); a split that follows the solution
  * (relinearised, dominant) forms S from the partial Jacobians at the parameters in use, a
- * dominant one after refining its exported bases for them (sd_refine_split); any other
+ * dominant one after refining its exported bases for them and for another initial state
+ * (sd_sim_refine); any other
  * constant split holds J(t0, x0) at the exported values, so the parameters that J depends on
  * are fixed: other values of them are refused (SD_SIM_FIXED_PARAMETER, sim->bad_p names it),
  * and a stale S never runs.
@@ -87,6 +88,11 @@ long sd_sim_size(void);
 int sd_sim_init(sd_sim* sim, void* memory, long bytes, const double* x0);
 /* The same with parameter values p (SD_NP of them, order sd_sim_p_name; NULL: the defaults). */
 int sd_sim_init_p(sd_sim* sim, void* memory, long bytes, const double* x0, const double* p);
+/* A dominant split: refine its bases at the current (t, x, y) and inputs (sd_refine_split,
+ * SD_REFINE_ITERATIONS subspace iterations; a no-op for other splits). sd_sim_init_p does it
+ * for parameters or an initial state other than the exported ones; call it after changing
+ * the inputs or the start time before the first step (the FMU does). */
+int sd_sim_refine(sd_sim* sim);
 /* Solve the outputs again at the current (t, x) with the current inputs (after sd_sim_set_u). */
 int sd_sim_update_outputs(sd_sim* sim);
 /* Advance one step of size sd_sim_h(). */

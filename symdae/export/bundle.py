@@ -285,8 +285,9 @@ def c_sources(plan: Plan) -> dict[str, str]:
     lay = block_layout(plan.split.constant_S, plan.split.blocks())
     tab = pack_method(plan.method)
     files[f"{system.name}_params.c"], sizes = parameter_functions(plan, lay)
-    files["sd_data.h"] = _data_header(plan, lay, tab, sizes, len(recomputed_parameters(plan)[0]))
-    files["sd_data.c"] = baked_source(plan, lay, comment, tab)
+    recompute = recomputed_parameters(plan)  # symbolic dependency tests: once per export
+    files["sd_data.h"] = _data_header(plan, lay, tab, sizes, len(recompute[0]))
+    files["sd_data.c"] = baked_source(plan, lay, comment, tab, recompute)
     return files
 
 
@@ -440,7 +441,8 @@ def _initialisers(mirror: type, values: Mapping[str, str]) -> str:
     return ",\n".join(f"    .{name} = {values[name]}" for name in fields)
 
 
-def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: TableauData) -> str:
+def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: TableauData,
+                 recompute: tuple[tuple[int, ...], str]) -> str:
     """``sd_data.c``: the baked coefficients of one method and step (``sd_the_set``, dense
     coefficient matrices computed once in Python by :mod:`symdae.methods`, in the layout of
     ``sd_set_coefficients``), the method (``sd_the_method``: its terms, for the coefficients
@@ -448,7 +450,8 @@ def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: 
     the default parameter values and the initial outputs.  The structs are written with
     designated initialisers named after the fields of the ctypes mirrors of
     :mod:`symdae.runtime.binding`, so the C structs, the mirrors and the bundle share one
-    field list."""
+    field list.  ``recompute``: :func:`recomputed_parameters` of ``plan`` (the fixed parameters
+    and how ``S`` follows the others)."""
     ns = tab.ns
     if lay.dense:
         cf = plan.coefficients
@@ -484,7 +487,7 @@ def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: 
         "iterations": str(0 if tr is None else tr.iterations),
         **{k: "0" if v is None else f"sd_{k}" for k, v in tracked.items()},
     })
-    fixed, how = recomputed_parameters(plan)
+    fixed, how = recompute
     options = _initialisers(SdOptions, {
         "newton_tol": repr(plan.newton_tol), "newton_max": str(int(plan.newton_max_iter)),
         "init_tol": repr(plan.newton_tol), "init_max": str(int(plan.newton_max_iter)), "blowup_factor": repr(BLOWUP_FACTOR),

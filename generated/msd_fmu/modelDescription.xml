@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="msd"
-  guid="{33229f7c-0f88-4d84-9ccc-fc7656804686}"
+  guid="{1a34c1e8-4972-47f7-bbfe-af72ef7714aa}"
   description="mass-spring-damper m x'' + c x' + k x = F(t) with the force F as an external input"
   generationTool="symdae 0.1.0 (CasADi 3.8.2): hochost4, h = 0.01, split declared"
   variableNamingConvention="flat"

@@ -108,12 +108,17 @@ typedef struct {
     const double* dz;        /* [ns+1] scalar error weights d_i = b_i - bhat_i (i = ns: FSAL stage), or NULL */
 } sd_method;
 
-/* Modal blocks: a block symmetric up to a diagonal scaling, S_b = D Q diag(lam) Q^T D^-1 (D =
- * diag(d) > 0, Q orthogonal, Q[r*m + k]: state r, mode k; d = 1 for a symmetric block), is
- * advanced in z = Q^T D^-1 x_b, where every tableau entry is diagonal (entry e at h lam_k).
+/* Modal blocks: a block with a real basis P of its invariant subspaces, S_b P = P B, B block
+ * diagonal with npair 2 x 2 blocks (pair j on modes 2j, 2j+1: B = pair[4j..4j+3] row-major,
+ * B[0] = 0) followed by 1 x 1 ones (mode k: lam[k]), is advanced in z = P^-1 x_b, where every
+ * tableau entry is alpha I + gamma B on a pair (coef[e*m + 2j] = alpha, coef[e*m + 2j + 1] =
+ * gamma) and diagonal on a single mode (coef[e*m + k] at h lam_k). P = D Q (Q[r*m + k]: state
+ * r, mode k); for a block symmetric up to a diagonal scaling D = diag(d) > 0 and Q orthogonal,
+ * so P^-1 = Q^T D^-1 (general = 0; d = 1 for a symmetric block); otherwise d = 1 and the block's
+ * P^-1 is given, transposed, in W (general = 1: W[r*m + k] = (P^-1)[k, r]).
  * A stage needs x only where the model reads it (positions `read` of the block) and N only
  * where it can be nonzero (positions `row`), so a step costs O(m) per read or row instead
- * of the O(m^2) of dense matrices; the whole block is formed (x_b = D Q z) only when the
+ * of the O(m^2) of dense matrices; the whole block is formed (x_b = P z) only when the
  * step is stored.
  * With `sparse`, f is evaluated by sd_model.f_rows: N is exactly zero outside sd_model.rows
  * (the plan checked that S equals the constant Jacobian of every other row), and
@@ -124,8 +129,12 @@ typedef struct {
     const int* size;         /* [nmod] */
     const int* idx;          /* [sum sizes] state indices, block after block */
     const double* Q;         /* per block m*m */
-    const double* lam;       /* [sum sizes] */
-    const double* d;         /* [sum sizes] the diagonal scaling D (1 for a symmetric block) */
+    const double* lam;       /* [sum sizes] the single modes' eigenvalues (0 on pairs) */
+    const double* d;         /* [sum sizes] the diagonal scaling D (1 for a symmetric or general block) */
+    const int* npair;        /* [nmod] pairs at the start of each block */
+    const double* pair;      /* [4 * sum npair] their 2 x 2 blocks of B */
+    const int* general;      /* [nmod] 1: P^-1 is in W */
+    const double* W;         /* per general block m*m, (P^-1)^T */
     const int* nread;        /* [nmod] */
     const int* read;         /* per block nread[b] positions */
     const int* nrow;         /* [nmod] */
@@ -288,7 +297,7 @@ typedef struct {
 #define SD_SET_DOUBLES(D) (D(nentry) * (D(blk_nn) + D(nmod)))
 #define SD_MAX_(a, b) ((a) > (b) ? (a) : (b))
 #define SD_SCRATCH_DOUBLES(D) SD_MAX_(D(blk_m) * D(blk_m) + SD_PHI_COEFFS_WORK(D(blk_m), D(nc), D(pmax)), \
-                                      D(nentry) + SD_PHI_COEFFS_WORK(1, D(nc), D(pmax)))
+                                      4 * D(nentry) + 4 + SD_PHI_COEFFS_WORK(2, D(nc), D(pmax)))
 #define SD_TRACK_WORK_DOUBLES(D) SD_MAX_(SD_MAX_(SD_PHI_COEFFS_WORK(D(nx), D(nc), D(pmax)), SD_PHI_LOWRANK_WORK(SD_RANK_MAX, D(nc), D(pmax))), \
                                          2 * (D(ny) * SD_RANK_MAX + 1) + D(ny) + 1)
 #define SD_INTEGRATOR_ARRAYS(ENTRY, D)                                                                          \
@@ -298,7 +307,7 @@ typedef struct {
     ENTRY(double, xn, D(nx)) ENTRY(double, Xi, D(nx)) ENTRY(double, fx, D(nx)) ENTRY(double, N, (D(ns) + 1) * D(nx)) \
     ENTRY(double, est, D(nx)) ENTRY(double, fr, D(nrows) + 1) ENTRY(double, fsal, D(nx)) ENTRY(double, fnext, D(nx)) \
     ENTRY(double, proj, (D(ns) + 2) * SD_RANK_MAX)                                                             \
-    /* modal coordinates of x_n, x_{n+1} and the stage; lam z; Q^T N_j */                                     \
+    /* modal coordinates of x_n, x_{n+1} and the stage; B z; P^-1 N_j */                                     \
     ENTRY(double, z, D(nmod)) ENTRY(double, znew, D(nmod)) ENTRY(double, zs, D(nmod)) ENTRY(double, lz, D(nmod)) \
     ENTRY(double, zeta, (D(ns) + 1) * D(nmod))                                                                 \
     /* the outputs of a stage and the loop Newton iteration (equilibrated LU of the largest loop) */           \

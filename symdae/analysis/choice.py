@@ -86,7 +86,7 @@ DEFAULT_STEP = 1e-3
 #: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached analysis's format (bumped when the policy changes).
-CACHE_VERSION = 6
+CACHE_VERSION = 7
 
 
 def _trial_key(split: Split) -> tuple:
@@ -258,7 +258,8 @@ def _sampling_warnings(sv: Survey) -> tuple[str, ...]:
     t = sv.sample_times
     if len(t) > 1 and t[-1] - t[0] < sv.preliminary * (1 - 1e-9):
         return (f"J was sampled only up to t = {t[-1]:.6g}, not over the requested preliminary run of {sv.preliminary:g} "
-                f"time units: the explicit RK4 run needs h <= 0.5 / rho(J) and stops after {MAX_PRELIMINARY_STEPS} steps",)
+                f"time units: the explicit RK4 run needs h <= 0.5 / rho(J) and stops after {MAX_PRELIMINARY_STEPS} steps; "
+                "the run that holds the linear part shortens its span after a failure (symdae.analysis.sampling)",)
     return ()
 
 

@@ -102,7 +102,7 @@ def model_ops(system: System, method: Method, newton_per_stage: float = 1.0) -> 
 def _constant_split_ops(system: System, method: Method, split: Split) -> float:
     """Ops of applying the coefficients of a constant split in one step (module docstring)."""
     S = split.constant_S
-    dense, modal = split_blocks(S, split.blocks())
+    dense, modal = split_blocks(system, S, split.blocks())
     per_product = 0.0
     for b in dense:
         m = len(b)

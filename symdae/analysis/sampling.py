@@ -5,8 +5,16 @@ The run goes through the runtime directly, not through :func:`symdae.simulate.si
 that the analysis sits upstream of ``simulate`` (which asks it for the default split).  It
 uses classical RK4 (``herk4``, ``S = 0``) with ``h = min(1e-3, 0.5 / rho(J(t0)))``; where that
 would take more than :data:`EXPLICIT_STEPS_MAX` steps (a stiff model: a beam discretised by
-finite elements has ``rho(J) ~ 1e8``), it uses heerk4 with the ``structural`` split instead
-(the constant-coefficient linear part held exactly), with ``h = min(1e-3, 0.5 / rho(J - S))``.
+finite elements has ``rho(J) ~ 1e8``), it uses heerk4 with the constant-coefficient linear
+part held exactly: the ``declared`` or the ``structural`` split, whichever the cost model
+(:mod:`symdae.analysis.cost`) predicts cheaper per step.  Its step is not taken from
+``rho(J - S)``, which on a coupled model can be far larger than what the explicit part needs
+for stability (the finite-element rotor with 62 elements per blade: ``rho(J - S) = 2.4e5``,
+where heerk4 runs stably at ``h = 1e-3``): the run first tries the step that covers the
+preliminary length in :data:`PRELIMINARY_STEPS` steps, and after a failure (divergence, a
+Newton failure) a step 4 times smaller over a 4 times shorter span (the same number of
+steps), down to ``0.5 / rho(J - S)``.  The sampled span is then shorter than requested (the
+analysis says so).
 Up to :data:`~symdae.spectra.DENSE_EIG_MAX` states the Jacobians are dense
 matrices, above it operators (:func:`~symdae.structure.reduced_jacobian_operator`).
 """
@@ -19,6 +27,7 @@ import math
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
+from symdae.analysis.cost import step_cost
 from symdae.spectra import DENSE_EIG_MAX, spectral_radius
 from symdae.errors import SymdaeError
 from symdae.methods import get_method
@@ -38,6 +47,8 @@ DEFAULT_SAMPLES = 5
 MAX_PRELIMINARY_STEPS = 1_000_000
 #: Most steps of an explicit preliminary run before it holds the linear part exactly.
 EXPLICIT_STEPS_MAX = 20_000
+#: Steps of one attempt of a preliminary run that holds the linear part (module docstring).
+PRELIMINARY_STEPS = 2_000
 
 #: A point of the trajectory: ``(t, x, y)``.
 Point = tuple[float, np.ndarray, np.ndarray]
@@ -51,14 +62,26 @@ def jacobian(system: System, point: Point) -> np.ndarray | LinearOperator:
     return reduced_jacobian_operator(system, t, x, y)
 
 
-def _preliminary_split(system: System, J0: np.ndarray | LinearOperator, length: float) -> tuple[str, Split, float]:
-    """Method, split and step of the preliminary run (module docstring)."""
-    h = min(1e-3, 0.5 / max(spectral_radius(J0), 1e-12))
-    if length / h <= EXPLICIT_STEPS_MAX:
-        return "herk4", make_split(system, "none"), h
-    S = make_split(system, "structural")
+def _held_split(system: System, J0: np.ndarray | LinearOperator) -> tuple[Split, float]:
+    """The cheaper of ``declared`` (if the model declares any ``S``) and ``structural``, and the
+    step ``0.5 / rho(J - S)`` that bounds its attempts from below."""
+    method = get_method("heerk4")
+    splits = [make_split(system, "structural")]
+    if np.any(system.S_declared):
+        splits.insert(0, make_split(system, "declared"))
+    S = min(splits, key=lambda sp: step_cost(system, method, sp).total)
     remainder = J0 - S.S if isinstance(J0, np.ndarray) else J0 - LinearOperator(J0.shape, matvec=lambda v: S.S @ v)
-    return "heerk4", S, min(1e-3, 0.5 / max(spectral_radius(remainder), 1e-12))
+    return S, min(1e-3, 0.5 / max(spectral_radius(remainder), 1e-12))
+
+
+def _run(system: System, method: str, split: Split, h: float, length: float, samples: int,
+         backend: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, x, y)`` stored about ``4 samples`` times along a run of ``length`` at about ``h``."""
+    n_steps = max(samples - 1, int(math.ceil(length / h * (1 - 1e-12))))
+    every = max(1, n_steps // (4 * max(1, samples - 1)))
+    plan = make_plan(system, split, RunOptions(get_method(method), length / n_steps, system.t0 + length, every=every))
+    raw = backends.run(plan, backend).raw
+    return raw.t, raw.x, raw.y
 
 
 def sample_points(
@@ -77,22 +100,36 @@ def sample_points(
     start = consistent_point(system, None, None)
     if samples <= 1 or preliminary <= 0:
         return (start,)
-    method, split, h = _preliminary_split(system, jacobian(system, start), preliminary)
-    length = min(preliminary, MAX_PRELIMINARY_STEPS * h)
-    if length < preliminary:
-        log.warning("the preliminary run samples J only up to t = %.6g (%d steps of h = %.3g, %s), not the requested %.6g "
-                    "time units", system.t0 + length, MAX_PRELIMINARY_STEPS, h, method, preliminary)
-    n_steps = max(samples - 1, int(math.ceil(length / h)))
-    h = length / n_steps
-    every = max(1, n_steps // (4 * max(1, samples - 1)))
-    try:
-        plan = make_plan(system, split, RunOptions(get_method(method), h, system.t0 + length, every=every))
-        raw = backends.run(plan, backend).raw
-    except SymdaeError as exc:  # divergence, Newton failure, missing compiler ...
-        log.warning("preliminary run for J samples failed (%s): using J(t0, x0) only", str(exc).split(";")[0])
-        return (start,)
-    idx = np.unique(np.linspace(0, len(raw.t) - 1, samples).round().astype(int))
-    return tuple(start if i == 0 else (float(raw.t[i]), raw.x[i], raw.y[i]) for i in idx)
+    J0 = jacobian(system, start)
+    h = min(1e-3, 0.5 / max(spectral_radius(J0), 1e-12))
+    attempts: list[tuple[str, Split, float, float]]
+    if preliminary / h <= EXPLICIT_STEPS_MAX:
+        attempts = [("herk4", make_split(system, "none"), h, preliminary)]
+    else:
+        split, h_min = _held_split(system, J0)
+        h, length, attempts = max(h_min, preliminary / PRELIMINARY_STEPS), preliminary, []
+        while True:
+            attempts.append(("heerk4", split, h, length))
+            if h <= h_min:
+                break
+            h, length = max(h / 4, h_min), length / 4
+    for k, (method, split, h, length) in enumerate(attempts):
+        length = min(length, MAX_PRELIMINARY_STEPS * h)
+        try:
+            t, x, y = _run(system, method, split, h, length, samples, backend)
+        except SymdaeError as exc:  # divergence, Newton failure, missing compiler ...
+            why = str(exc).split(";")[0]
+            if k + 1 < len(attempts):
+                log.info("preliminary run at h = %.3g failed (%s): trying h = %.3g", h, why, attempts[k + 1][2])
+                continue
+            log.warning("preliminary run for J samples failed (%s): using J(t0, x0) only", why)
+            return (start,)
+        if length < preliminary:
+            log.warning("the preliminary run samples J only up to t = %.6g (h = %.3g, %s with the %s split), not the "
+                        "requested %.6g time units", system.t0 + length, h, method, split.name, preliminary)
+        idx = np.unique(np.linspace(0, len(t) - 1, samples).round().astype(int))
+        return tuple(start if i == 0 else (float(t[i]), x[i], y[i]) for i in idx)
+    return (start,)
 
 
 def sample_jacobians(

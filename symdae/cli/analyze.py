@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"model {system.name} ({system.source}), method {rep.method}"
           + (f", stiffness parameter {rep.stiff_param}" if rep.stiff_param else ""))
-    print(f"  J = dF/dx sampled at t = {', '.join(f'{t:.3g}' for t in rep.sample_times)} (preliminary herk4 run); "
+    print(f"  J = dF/dx sampled at t = {', '.join(f'{t:.3g}' for t in rep.sample_times)} (preliminary run: RK4, or heerk4 holding the declared or structural part of a stiff model); "
           f"stable = growth <= exact flow x 1e3 over {rep.horizon:g} time units")
     print(f"  {'split':<13} {'kind':<12} {'h_max':>10} {'h_acc':>10} {'leak':>9} {'rho(S)':>10} {'rho(J-S)':>10} "
           f"{'ops/step':>10} {'error at h':>11}")

@@ -56,7 +56,8 @@ class SdModal(C.Structure):
     """``sd_modal``: the modal blocks of a constant split (:mod:`symdae.runtime.modal`)."""
 
     _fields_ = [
-        ("nmod", C.c_int), ("size", _P), ("idx", _P), ("Q", _P), ("lam", _P), ("d", _P), ("nread", _P), ("read", _P),
+        ("nmod", C.c_int), ("size", _P), ("idx", _P), ("Q", _P), ("lam", _P), ("d", _P), ("npair", _P), ("pair", _P),
+        ("general", _P), ("W", _P), ("nread", _P), ("read", _P),
         ("nrow", _P), ("row", _P), ("sparse", C.c_int), ("state_blk", _P), ("state_pos", _P), ("nother", C.c_int),
         ("other", _P),
     ]

@@ -72,6 +72,10 @@ def _addr(a: np.ndarray | None) -> int:
     return a.ctypes.data if a is not None and a.size else 0
 
 
+#: The values of a modal layout (:class:`~symdae.runtime.modal.ModalBlocks`) that follow ``S``; the others are its structure.
+_MODAL_VALUES = ("Q", "lam", "d", "pair", "W")
+
+
 def _array(a: np.ndarray, dtype: type) -> np.ndarray:
     """A contiguous copy of ``a`` (at least one element, so that its address is valid)."""
     out = np.array(a, dtype=dtype).ravel()
@@ -147,13 +151,13 @@ class Integrator:
         self.blk_S = _array(lay.blk_S, float)
         self.modal = None
         if mod is not None:
-            self.modal_arrays = {name: _array(getattr(mod, name), np.int32 if name not in ("Q", "lam", "d") else float)
-                                 for name in ("size", "idx", "Q", "lam", "d", "nread", "read", "nrow", "row", "state_blk",
-                                              "state_pos", "other")}
+            self.modal_arrays = {name: _array(getattr(mod, name), float if name in _MODAL_VALUES else np.int32)
+                                 for name in ("size", "idx", "Q", "lam", "d", "npair", "pair", "general", "W", "nread",
+                                              "read", "nrow", "row", "state_blk", "state_pos", "other")}
             a = {k: _addr(v) for k, v in self.modal_arrays.items()}
-            self.modal = SdModal(len(mod.size), a["size"], a["idx"], a["Q"], a["lam"], a["d"], a["nread"], a["read"],
-                                 a["nrow"], a["row"], int(mod.sparse), a["state_blk"], a["state_pos"], len(mod.other),
-                                 a["other"])
+            self.modal = SdModal(len(mod.size), a["size"], a["idx"], a["Q"], a["lam"], a["d"], a["npair"], a["pair"],
+                                 a["general"], a["W"], a["nread"], a["read"], a["nrow"], a["row"], int(mod.sparse),
+                                 a["state_blk"], a["state_pos"], len(mod.other), a["other"])
         self.tracking = [_array(v, float) if v is not None else np.zeros(1) for v in (layout.scale, layout.V0, layout.W0)]
         scale, V0, W0 = self.tracking
         self.split = SdSplit(int(layout.kind), len(lay.blk_size), _addr(self.blk_size), _addr(self.blk_idx), _addr(self.blk_S),
@@ -167,7 +171,7 @@ class Integrator:
         changed."""
         fresh = [(self.blk_S, layout.blocks.blk_S)]
         if layout.modal is not None:
-            fresh += [(self.modal_arrays[k], getattr(layout.modal, k)) for k in ("Q", "lam", "d")]
+            fresh += [(self.modal_arrays[k], getattr(layout.modal, k)) for k in _MODAL_VALUES]
         changed = False
         for own, new in fresh:
             if new.size and not np.array_equal(own[: new.size], new.ravel()):
@@ -246,7 +250,8 @@ class Integrator:
 
     def coefficient_set(self, layout: SplitLayout) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
         """The current coefficient set (after :meth:`coefficients`): per dense block its
-        ``(n_entry, m, m)`` entries, per modal block its ``(n_entry, m)`` diagonal entries (copies)."""
+        ``(n_entry, m, m)`` entries, per modal block its ``(n_entry, m)`` entries (copies; sd_modal: on a
+        pair ``(alpha, gamma)`` of ``alpha I + gamma B``, on a single mode the diagonal entry)."""
         ne = self.n_entry
         dense_m = [int(m) for m in layout.blocks.blk_size]
         modal_m = [] if layout.modal is None else [int(m) for m in layout.modal.size]

@@ -30,7 +30,7 @@ from symdae.model.system import System
 from symdae.runtime.coeff_table import phi_coeffs_work
 from symdae.runtime.layout import SplitLayout, block_layout, method_arrays
 from symdae.runtime.limits import format_bytes
-from symdae.runtime.modal import split_blocks
+from symdae.runtime.modal import decompose, split_blocks, state_owners
 from symdae.runtime.plan import Plan
 
 
@@ -71,7 +71,7 @@ def dense_blocks(plan: Plan, backend: str) -> tuple[np.ndarray, ...]:
     if backend == "python":
         return (np.arange(plan.system.n_x),)
     S = plan.split.constant_S
-    return block_layout(S, split_blocks(S, plan.split.blocks())[0]).dense
+    return block_layout(S, split_blocks(plan.system, S, plan.split.blocks())[0]).dense
 
 
 def coefficient_bytes(plan: Plan, backend: str, layout: SplitLayout | None = None) -> int:
@@ -81,25 +81,31 @@ def coefficient_bytes(plan: Plan, backend: str, layout: SplitLayout | None = Non
     ``n_entry sum_b m_b^2`` doubles per segment for the :func:`dense_blocks` (an adaptive run
     also caches at least one set); the compiled backend adds the phi-function workspace of
     the largest block (``h S_b`` and ``SD_PHI_COEFFS_WORK``), and per modal block of ``m``
-    states its eigenvectors (``m^2``) and ``n_entry m`` coefficients per segment.
+    states its basis (``m^2``, and ``m^2`` more for the inverse of a general one) and
+    ``n_entry m`` coefficients per segment.
     """
     tab = method_arrays(plan.method).tableau
     sets = len(plan.segments) + (plan.tolerance is not None)
+    none = np.zeros(0, dtype=np.int64)
     if backend == "python":
-        sizes, modal = np.array([plan.system.n_x], dtype=np.int64), np.zeros(0, dtype=np.int64)
+        sizes, modal, general = np.array([plan.system.n_x], dtype=np.int64), none, none
     elif layout is not None:
         sizes = layout.blocks.blk_size.astype(np.int64)
-        modal = layout.modal.size.astype(np.int64) if layout.modal is not None else np.zeros(0, dtype=np.int64)
+        mod = layout.modal
+        modal = mod.size.astype(np.int64) if mod is not None else none
+        general = mod.general.astype(np.int64) if mod is not None else none
     else:
         S = plan.split.constant_S
-        dense, mod = split_blocks(S, plan.split.blocks())
+        dense, mod = split_blocks(plan.system, S, plan.split.blocks())
         sizes = np.array([len(b) for b in block_layout(S, dense).dense], dtype=np.int64)
         modal = np.array([len(b) for b in mod], dtype=np.int64)
+        owners = state_owners(plan.system)
+        general = np.array([decompose(S, b, owners).general for b in mod], dtype=np.int64)
     doubles = tab.n_entry * int(np.sum(sizes**2)) * sets
     if backend != "python":
         m = int(sizes.max(initial=1))
         doubles += m * m + phi_coeffs_work(tab, m) if sizes.size else 0
-        doubles += int(np.sum(modal**2)) + tab.n_entry * int(np.sum(modal)) * sets
+        doubles += int(np.sum((1 + general) * modal**2)) + tab.n_entry * int(np.sum(modal)) * sets
     return 8 * doubles
 
 

@@ -152,8 +152,9 @@ class SplitLayout:
         """What the integrator's memory depends on (equal for parameter sets that only change
         the values of ``S``): the kind, the rank, the block and modal index sets."""
         mod = self.modal
-        modal = () if mod is None else tuple(a.tobytes() for a in (mod.size, mod.idx, mod.nread, mod.read, mod.nrow,
-                                                                     mod.row, mod.state_blk, mod.state_pos, mod.other))
+        modal = () if mod is None else tuple(a.tobytes() for a in (mod.size, mod.idx, mod.npair, mod.general, mod.nread,
+                                                                     mod.read, mod.nrow, mod.row, mod.state_blk,
+                                                                     mod.state_pos, mod.other))
         return (int(self.kind), self.rank, self.blocks.blk_size.tobytes(), self.blocks.blk_idx.tobytes(),
                 mod is not None and mod.sparse, modal)
 
@@ -174,7 +175,7 @@ def split_layout(system: System, split: Split, like: SplitLayout | None = None) 
         lay = like.blocks.with_values(S)
     mod = None
     if lay is None:
-        dense, modal = split_blocks(S, pattern)
+        dense, modal = split_blocks(system, S, pattern)
         lay = block_layout(S, dense)
         mod = modal_blocks(system, S, dense, modal) if modal else None
     tr = split.tracking

@@ -87,16 +87,16 @@ def split_structural(system: System, **_options: object) -> Split:
         if sub.n_x == 0:
             continue
         jac = system.numeric(ca.jacobian(system.f_sym[blk.start:blk.stop], system.x_sym[blk.start:blk.stop]))
-        rows, cols = jac.sparsity().get_triplet()
+        rows, cols = (np.asarray(a, dtype=np.int64) for a in jac.sparsity().get_triplet())
         found = 0
-        for k, (r, c) in enumerate(zip(rows, cols, strict=True)):
-            entry = jac.nz[k]
-            if ca.depends_on(entry, variables):
-                continue
-            value = float(ca.evalf(entry))
-            if value != 0.0:
-                S[blk.start + r, blk.start + c] = value
-                found += 1
+        if len(rows):
+            entries = jac.nz[:]
+            const = np.flatnonzero(~np.asarray(ca.which_depends(entries, variables, 1, True), dtype=bool))
+            if len(const):
+                values = np.asarray(ca.evalf(entries[const.tolist()]), dtype=float).ravel()
+                keep = values != 0.0
+                S[blk.start + rows[const[keep]], blk.start + cols[const[keep]]] = values[keep]
+                found = int(np.count_nonzero(keep))
         per_sub.append(f"{sub.name}: {found} of {sub.n_x * sub.n_x} entries")
     reason = "constant-coefficient linear part of each f_i in x_i, found symbolically (" + "; ".join(per_sub) + ")"
     return Split("structural", S, reason)

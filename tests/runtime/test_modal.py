@@ -20,7 +20,8 @@ from symdae.codegen.functions import MODAL_MIN
 from symdae.errors import FailureKind, SolverError
 from symdae.methods import get_method
 from symdae.runtime.compiled import coefficient_set
-from symdae.runtime.modal import is_modal, phi_methods, sparse_coupling, split_blocks
+from data.modal_entries import worst_entry_error
+from symdae.runtime.modal import decompose, dense_reason, is_modal, phi_methods, sparse_coupling, split_blocks
 from symdae.runtime.plan import RunOptions, make_plan
 from symdae.simulate import simulate
 from symdae.splits import Split, make_split
@@ -51,42 +52,55 @@ def test_heat_rod_couples_through_three_rows_and_reads_six_states(heat64) -> Non
     assert eq.coupled_rows == (0, n - 1, n)
     assert eq.read_states == (0, 1, (n + 1) // 2 - 1, n - 2, n - 1, n)
     split = make_split(heat64, "structural")
-    dense, modal = split_blocks(split.S, split.blocks())
+    dense, modal = split_blocks(heat64, split.S, split.blocks())
     assert [len(b) for b in modal] == [n]
     assert sparse_coupling(heat64, split.S)
 
 
 def test_phi_methods_report_the_block_choice(heat64) -> None:
     """What `symdae analyze` prints: the rod's block modal with its sparse coupling, the heater closed form;
-    a non-symmetric copy of the rod's block is dense."""
+    a copy with one sign flipped runs modal in a real eigenbasis, one with advection added is dense."""
     split = make_split(heat64, "structural")
     kinds = {(b.states, b.kind) for b in phi_methods(heat64, split)}
     assert kinds == {(64, "modal"), (1, "closed form")}
     assert "5 state(s) read, 2 coupled row(s)" in next(b.detail for b in phi_methods(heat64, split) if b.kind == "modal")
     S = split.S.copy()
-    S[0, 1] *= -1.0  # opposite signs in a pair: no diagonal scaling makes it symmetric
-    assert {(b.states, b.kind) for b in phi_methods(heat64, S_split(S))} == {(64, "dense"), (1, "closed form")}
+    S[0, 1] *= -1.0  # opposite signs in a pair: no diagonal scaling makes it symmetric, a complex pair
+    methods = phi_methods(heat64, S_split(S))
+    assert {(b.states, b.kind) for b in methods} == {(64, "modal"), (1, "closed form")}
+    assert "real eigenbasis: 1 complex pair(s)" in next(b.detail for b in methods if b.kind == "modal")
+    S = split.S.copy()
+    i = np.arange(1, 64)
+    S[i, i - 1] += 1000.0  # upwind advection, Peclet number ~ 2 per cell: an eigenbasis of condition ~1e17
+    S[i, i] -= 1000.0
+    methods = phi_methods(heat64, S_split(S))
+    assert {(b.states, b.kind) for b in methods} == {(64, "dense"), (1, "closed form")}
+    assert "eigenvectors: basis of condition" in next(b.detail for b in methods if b.kind == "dense")
 
 
-def test_is_modal_needs_size_and_exact_symmetry() -> None:
+def test_is_modal_needs_size_and_a_well_conditioned_basis() -> None:
+    """Symmetric, scaled-symmetric and well-conditioned diagonalisable blocks run modal; small,
+    zero and ill-conditioned ones (a one-sided pattern, a cycle of contradicting ratios: condition
+    1e13 and more) keep dense coefficients, and the reason names the condition."""
     m = MODAL_MIN
     L = -2 * np.eye(m) + np.eye(m, k=1) + np.eye(m, k=-1)
     block = np.arange(m)
-    assert is_modal(L, block)
+    assert decompose(L, block).kind == "symmetric"
     assert not is_modal(L[: m - 1, : m - 1], block[: m - 1])  # too small
     scaled = L.copy()
     scaled[0, 1] *= 4.0  # symmetric after the scaling d = (1, 2, 2, ...)
-    assert is_modal(scaled, block)
+    assert decompose(scaled, block).kind == "scaled"
     flipped = L.copy()
-    flipped[0, 1] *= -1.0  # a pair of opposite signs: complex eigenvalues, dense coefficients
-    assert not is_modal(flipped, block)
+    flipped[0, 1] *= -1.0  # a pair of opposite signs: one complex pair, a basis of condition ~11
+    dec = decompose(flipped, block)
+    assert dec.kind == "eigenvectors" and len(dec.pairs) == 1 and dec.cond < 100
     one_sided = L.copy()
-    one_sided[1, 0] = 0.0  # a pattern that is not symmetric
-    assert not is_modal(one_sided, block)
+    one_sided[1, 0] = 0.0
+    assert not is_modal(one_sided, block) and "condition" in dense_reason(one_sided, block)
     cycle = L.copy()
     cycle[0, m - 1] = cycle[m - 1, 0] = 1.0
-    cycle[0, 1] *= 4.0  # the ratios around the cycle contradict each other
-    assert not is_modal(cycle, block)
+    cycle[0, 1] *= 4.0
+    assert not is_modal(cycle, block) and "condition" in dense_reason(cycle, block)
     assert not is_modal(np.zeros((m, m)), block)  # a zero block is the scalar group
 
 
@@ -101,28 +115,16 @@ def test_modal_run_matches_dense_phi_matrices(heat64, method: str) -> None:
 
 
 def test_modal_coefficients_equal_dense_phi_functions(heat64) -> None:
-    """Q diag(phi-entry(h lam)) Q^T of every tableau entry (the compiled stepper's coefficient set) equals the dense
-    entry of Method.coefficients(h S) on the block: E_i, E_end, A_ij, B_i and the error weights."""
-    split = make_split(heat64, "structural")
-    plan = make_plan(heat64, split, RunOptions("heerk4", 0.1, 1.0))
-    data = coefficient_set(build_library(heat64), plan, plan.h)
-    mod = data.layout.modal
-    assert mod is not None and len(mod.size) == 1 and len(data.modal) == 1
-    m = int(mod.size[0])
-    Q = mod.Q.reshape(m, m)
-    block = mod.idx
-    cf = get_method("heerk4").coefficients(0.1 * split.S[np.ix_(block, block)])
-    ns = len(cf.E)
-    dense = list(cf.E) + [cf.E_end]
-    dense += [cf.A[i][j] if j < i else np.zeros((m, m)) for i in range(ns) for j in range(ns)]
-    dense += list(cf.B) + list(cf.D)
-    coef = data.modal[0]
-    assert coef.shape == (len(dense), m)
-    worst = 0.0
-    for e, M in enumerate(dense):
-        structured = (Q * coef[e]) @ Q.T
-        worst = max(worst, float(np.max(np.abs(structured - M))) / max(float(np.max(np.abs(M))), 1e-300))
-    assert worst < 1e-12
+    """P F P^-1 of every tableau entry (the compiled stepper's coefficient set) equals the dense
+    entry of Method.coefficients(h S) on the block: E_i, E_end, A_ij, B_i and the error weights;
+    for the rod's symmetric block and for a copy with one sign flipped (a complex pair in a real
+    eigenbasis)."""
+    S = make_split(heat64, "structural").S
+    assert worst_entry_error(heat64, S, 0.1) == ("symmetric", pytest.approx(0.0, abs=1e-12))
+    flipped = S.copy()
+    flipped[0, 1] *= -1.0
+    kind, worst = worst_entry_error(heat64, flipped, 0.1)
+    assert kind == "eigenvectors" and worst < 1e-12
 
 
 def test_scaled_symmetric_block_matches_reference(heat64) -> None:

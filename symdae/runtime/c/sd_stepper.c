@@ -597,7 +597,9 @@ static void start_tracking(sd_integrator* it) {
 
 /* ------------------------------------------------------------------ coefficient sets */
 /* The set for the step h into `set`: per dense block its nentry matrices of h S_b (entry order
- * of sd_phi.h), then per modal block the diagonal entries coef[e*m + k] at h lam_k. */
+ * of sd_phi.h), then per modal block its entries coef[e*m + k] (sd_modal): on a pair the
+ * (alpha, gamma) of F = alpha I + gamma B for F = phi-entry(h B) (Cayley-Hamilton: gamma from
+ * the larger off-diagonal of B, alpha = F00 - gamma B00), on a single mode phi-entry(h lam_k). */
 static int compute_set(sd_integrator* it, double h, double* set) {
     const sd_split* s = it->split;
     const sd_tableau* tab = it->method->tab;
@@ -620,11 +622,25 @@ static int compute_set(sd_integrator* it, double h, double* set) {
     const sd_modal* md = s->modal;
     if (!md) return SD_OK;
     double* ent = it->scratch;
-    double* work = ent + nentry;
+    double* hB = ent + 4 * nentry;
+    double* work = hB + 4;
+    const double* B = md->pair;
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
-        const int m = md->size[b];
-        for (int k = 0; k < m; ++k) {
+        const int m = md->size[b], np = md->npair[b];
+        for (int j = 0; j < np; ++j, B += 4) {
+            for (int q = 0; q < 4; ++q) hB[q] = h * B[q];
+            if (sd_phi_coeffs_dense(tab, 2, hB, ent, ent + 4 * (ns + 1), ent + 4 * (ns + 1 + ns * ns), work) != SD_PHI_OK)
+                return SD_FAIL_SPLIT;
+            const int upper = fabs(B[1]) >= fabs(B[2]);
+            for (long e = 0; e < nentry; ++e) {
+                const double* F = ent + 4 * e;
+                const double gamma = upper ? F[1] / B[1] : F[2] / B[2];
+                out[e * m + 2 * j] = F[0] - gamma * B[0];
+                out[e * m + 2 * j + 1] = gamma;
+            }
+        }
+        for (int k = 2 * np; k < m; ++k) {
             const double hl = h * md->lam[o + k];
             if (!isfinite(hl) || sd_phi_coeffs_dense(tab, 1, &hl, ent, ent + ns + 1, ent + ns + 1 + ns * ns, work) != SD_PHI_OK)
                 return SD_FAIL_SPLIT;
@@ -686,27 +702,40 @@ void sd_split_changed(sd_integrator* it) {
 }
 
 /* ------------------------------------------------------------------ modal blocks (sd_modal) */
-/* z = Q^T D^-1 x_b, block by block (z indexed by the blocks' offsets in md->idx). */
+/* The block's P^-1 transposed (general) or Q with the scaling d (z_k = sum_r T[r*m + k] x_r / d_r). */
+static const double* modal_inverse(const sd_modal* md, int b, const double* Q, const double* W, const double** d) {
+    if (md->general[b]) {
+        *d = 0;
+        return W;
+    }
+    return Q;
+}
+
+/* z = P^-1 x_b, block by block (z indexed by the blocks' offsets in md->idx). */
 static void modal_project(const sd_modal* md, const double* x, double* z) {
     const int* idx = md->idx;
     const double* Q = md->Q;
+    const double* W = md->W;
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
         const int m = md->size[b];
+        const double* d = md->d + o;
+        const double* T = modal_inverse(md, b, Q, W, &d);
         double* restrict zb = z + o;
         for (int k = 0; k < m; ++k) zb[k] = 0.0;
         for (int r = 0; r < m; ++r) {
-            const double xr = x[idx[r]] / md->d[o + r];
-            const double* restrict q = Q + (long)r * m;
+            const double xr = d ? x[idx[r]] / d[r] : x[idx[r]];
+            const double* restrict q = T + (long)r * m;
             for (int k = 0; k < m; ++k) zb[k] += q[k] * xr;
         }
+        if (md->general[b]) W += (long)m * m;
         idx += m;
         Q += (long)m * m;
         o += m;
     }
 }
 
-/* x_r = d_r (Q z)_r on one block: at the positions pos[0..np-1], or everywhere (pos == NULL). */
+/* x_r = d_r (Q z)_r = (P z)_r on one block: at the positions pos[0..np-1], or everywhere (pos == NULL). */
 static void modal_expand(int m, const int* idx, const double* d, const double* Q, const double* z, int np, const int* pos,
                          double* x) {
     const int n = pos ? np : m;
@@ -716,37 +745,65 @@ static void modal_expand(int m, const int* idx, const double* d, const double* Q
     }
 }
 
-/* (S X)_r of modal state position r of a block: d_r (Q lam z)_r, lam z in it->lz (at the block's offset). */
+/* (S X)_r of modal state position r of a block: (P B z)_r = d_r (Q B z)_r, B z in it->lz (at the block's offset). */
 static inline double modal_SX(int m, const double* d, const double* Q, const double* lz, int r) {
     return d[r] * dot(m, Q + (long)r * m, lz);
 }
 
-/* it->lz = lam * zcur, every modal block. */
+/* it->lz = B zcur, every modal block. */
 static void modal_lambda_z(const sd_modal* md, sd_integrator* it, const double* zcur) {
-    for (long k = 0; k < it->dims.nmod; ++k) it->lz[k] = md->lam[k] * zcur[k];
+    const double* B = md->pair;
+    long o = 0;
+    for (int b = 0; b < md->nmod; ++b) {
+        const int m = md->size[b], np = md->npair[b];
+        for (int j = 0; j < np; ++j, B += 4) {
+            const long k = o + 2 * j;
+            const double z0 = zcur[k], z1 = zcur[k + 1];
+            it->lz[k] = B[0] * z0 + B[1] * z1;
+            it->lz[k + 1] = B[2] * z0 + B[3] * z1;
+        }
+        for (long k = o + 2 * np; k < o + m; ++k) it->lz[k] = md->lam[k] * zcur[k];
+        o += m;
+    }
+}
+
+/* out += s F v on one block's modes: F the entry `coef` (sd_modal), v modal coordinates. */
+static void modal_apply(int m, int np, const double* B, const double* restrict coef, double s, const double* restrict v,
+                        double* restrict out) {
+    for (int j = 0; j < np; ++j, B += 4) {
+        const int k = 2 * j;
+        const double a = s * coef[k], g = s * coef[k + 1], v0 = v[k], v1 = v[k + 1];
+        out[k] += a * v0 + g * (B[0] * v0 + B[1] * v1);
+        out[k + 1] += a * v1 + g * (B[2] * v0 + B[3] * v1);
+    }
+    for (int k = 2 * np; k < m; ++k) out[k] += s * coef[k] * v[k];
 }
 
 /* N_i on the modal blocks (positions `row`: N_r = f_r - (S X)_r; N is zero elsewhere in a
- * sparse run and every position is a row otherwise), and zeta_i = Q^T D^-1 N_i from those rows. */
+ * sparse run and every position is a row otherwise), and zeta_i = P^-1 N_i from those rows. */
 static void modal_derivative(const sd_modal* md, sd_integrator* it, int i) {
     const int nx = it->model->nx;
     const int* idx = md->idx;
     const double* Q = md->Q;
+    const double* W = md->W;
     const int* row = md->row;
     double* Ni = it->N + (long)i * nx;
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
         const int m = md->size[b];
+        const double* d = md->d + o;
+        const double* T = modal_inverse(md, b, Q, W, &d);
         double* restrict zeta = it->zeta + (long)i * it->dims.nmod + o;
         for (int k = 0; k < m; ++k) zeta[k] = 0.0;
         for (int a = 0; a < md->nrow[b]; ++a) {
             const int r = row[a];
             const double nr = it->fx[idx[r]] - modal_SX(m, md->d + o, Q, it->lz + o, r);
             Ni[idx[r]] = nr;
-            const double* restrict q = Q + (long)r * m;
-            const double nd = nr / md->d[o + r];
+            const double* restrict q = T + (long)r * m;
+            const double nd = d ? nr / d[r] : nr;
             for (int k = 0; k < m; ++k) zeta[k] += q[k] * nd;
         }
+        if (md->general[b]) W += (long)m * m;
         row += md->nrow[b];
         idx += m;
         Q += (long)m * m;
@@ -802,22 +859,16 @@ static void combine_modal(const sd_integrator* it, const combination* cb, double
     const int* idx = md->idx;
     const double* Q = md->Q;
     const double* coef = it->set_modal;
+    const double* B = md->pair;
     const int* read = md->read;
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
-        const int m = md->size[b];
+        const int m = md->size[b], np = md->npair[b];
         double* restrict zb = cb->zt + o;
-        if (cb->e < 0) {
-            for (int k = 0; k < m; ++k) zb[k] = 0.0;
-        } else {
-            const double* restrict e = coef + (long)cb->e * m;
-            for (int k = 0; k < m; ++k) zb[k] = e[k] * it->z[o + k];
-        }
-        for (int j = 0; j < cb->nj; ++j) {
-            const double* restrict a = coef + (long)(cb->w0 + j) * m;
-            const double* restrict zj = it->zeta + (long)j * nm + o;
-            for (int k = 0; k < m; ++k) zb[k] += h * a[k] * zj[k];
-        }
+        for (int k = 0; k < m; ++k) zb[k] = 0.0;
+        if (cb->e >= 0) modal_apply(m, np, B, coef + (long)cb->e * m, 1.0, it->z + o, zb);
+        for (int j = 0; j < cb->nj; ++j)
+            modal_apply(m, np, B, coef + (long)(cb->w0 + j) * m, h, it->zeta + (long)j * nm + o, zb);
         if (cb->modal_out == MODAL_MODES) {
             for (int k = 0; k < m; ++k) out[idx[k]] = zb[k];
         } else if (cb->modal_out == MODAL_ALL) {
@@ -828,6 +879,7 @@ static void combine_modal(const sd_integrator* it, const combination* cb, double
         read += md->nread[b];
         idx += m;
         Q += (long)m * m;
+        B += 4 * np;
         coef += nentry * m;
         o += m;
     }
@@ -1036,8 +1088,9 @@ static int worst_index(int n, const double* v, double* vmax) {
     return worst;
 }
 
-/* The largest |z_k| of the modal coordinates (a bound on the states of the modal blocks:
- * |x_r| <= ||z||_2 <= sqrt(m) max |z_k|); *state: the first state of the block it is in. */
+/* The largest |z_k| of the modal coordinates (a scale of the states of the modal blocks:
+ * |x_r| <= ||P||_inf max |z_k|, ||P||_inf <= sqrt(m) d_r for an orthogonal Q, and at most m for
+ * a general block, whose columns have unit norm); *state: the first state of the block it is in. */
 static double modal_max(const sd_modal* md, const double* z, int* state) {
     double zmax = 0.0;
     long o = 0;
@@ -1529,7 +1582,8 @@ long sd_fields(const sd_field** table) {
         SD_SIZE_OF(sd_method), SD_FIELD_OF(sd_method, tab), SD_FIELD_OF(sd_method, c), SD_FIELD_OF(sd_method, az),
         SD_FIELD_OF(sd_method, bz), SD_FIELD_OF(sd_method, dz),
         SD_SIZE_OF(sd_modal), SD_FIELD_OF(sd_modal, nmod), SD_FIELD_OF(sd_modal, size), SD_FIELD_OF(sd_modal, idx),
-        SD_FIELD_OF(sd_modal, Q), SD_FIELD_OF(sd_modal, lam), SD_FIELD_OF(sd_modal, d), SD_FIELD_OF(sd_modal, nread),
+        SD_FIELD_OF(sd_modal, Q), SD_FIELD_OF(sd_modal, lam), SD_FIELD_OF(sd_modal, d), SD_FIELD_OF(sd_modal, npair),
+        SD_FIELD_OF(sd_modal, pair), SD_FIELD_OF(sd_modal, general), SD_FIELD_OF(sd_modal, W), SD_FIELD_OF(sd_modal, nread),
         SD_FIELD_OF(sd_modal, read), SD_FIELD_OF(sd_modal, nrow), SD_FIELD_OF(sd_modal, row), SD_FIELD_OF(sd_modal, sparse),
         SD_FIELD_OF(sd_modal, state_blk), SD_FIELD_OF(sd_modal, state_pos), SD_FIELD_OF(sd_modal, nother),
         SD_FIELD_OF(sd_modal, other),

@@ -45,9 +45,20 @@ Elastic rotor (``--model elastic``; issue 15): models/elastic_rotor.py with 4 bl
   values, tolerances and the CasADi version; computed on the first run, ~minutes at
   n = 1014); its own error is estimated by the IDAS run at rtol 1e-9 (printed, JSON).
 
-Usage: python benchmarks/scaling.py [--quick] [--model heat|elastic|all]  -> tables on
-stdout, benchmarks/out/scaling.json and scaling.md (heat), scaling_elastic.json and
-scaling_elastic.md (elastic rotor).
+Finite-element-blade rotor (``--model beam``; issue 23): models/beam_rotor.py with 4 blades of
+``elements`` = 15, 62, 250 Euler-Bernoulli elements (n = 254, 1006, 4014), T = 2, the same
+tables with the **default split** (the analysis's choice, timed as part of the set-up at
+h = 1e-3, and chosen again for every step of the ladder), the compared variables the blade
+lag angles ``blade<i>.phi`` (outputs of the model: the blades' mean axes), the step ladder
+down to 1e-4, and the largest step that reaches rel RMS 1e-5.  The IDAS comparison at
+elements = 15 and 62 (``--peers``); the whole-call time of symdae (``simulate()``, the
+analysis then cached) beside the integration time, and IDAS's construction and JIT beside
+its integrator call.
+
+Usage: python benchmarks/scaling.py [--quick] [--model heat|elastic|beam|all] [--peers N ...]
+[--rotor-sizes N ...]  -> tables on stdout, benchmarks/out/scaling.json and scaling.md
+(heat), scaling_<family>.json and scaling_<family>.md (rotor families; ``all``: heat and
+elastic).
 """
 
 from __future__ import annotations
@@ -63,6 +74,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -82,7 +94,7 @@ from symdae.model.loader import load
 from symdae.runtime.compiled import coefficient_set
 from symdae.runtime.modal import phi_methods
 from symdae.runtime.plan import RunOptions, make_plan
-from symdae.simulate import simulate
+from symdae.simulate import resolve_split, simulate
 
 HEAT = common.MODELS / "heat.py"
 SIZES_FULL = (25, 50, 100, 200, 400, 800, 1600)
@@ -209,14 +221,31 @@ def fit_exponent(ns: list[int], ys: list[float]) -> float | None:
     return float(np.polyfit(x, y, 1)[0])
 
 
-# ----------------------------------------------------------------------------- elastic rotor
-ELASTIC = common.MODELS / "elastic_rotor.py"
-EL_MODES_FULL = (0, 6, 24, 60, 125)
-EL_MODES_QUICK = (0, 6)
-EL_PEER_MODES_FULL = (24, 125)
-EL_PEER_MODES_QUICK = (6,)
+# ----------------------------------------------------------------------------- rotor families
+@dataclass(frozen=True)
+class Family:
+    """A rotor model measured over its size parameter: the modal-blade rotor (issue 15) or the
+    finite-element-blade rotor (issue 23)."""
+
+    name: str
+    path: Path
+    size: str                         #: the model's size parameter
+    sizes: tuple[int, ...]
+    sizes_quick: tuple[int, ...]
+    peers: tuple[int, ...]            #: the sizes with the IDAS comparison
+    peers_quick: tuple[int, ...]
+    split: str | None                 #: the split run (None: the analysis's choice at each step)
+    outputs: bool                     #: the blade lag angles ``blade<i>.phi`` are outputs (else states)
+    steps: tuple[float, ...]          #: symdae's step ladder (each divides the output spacing)
+
+
+FAMILIES = {
+    "elastic": Family("elastic", common.MODELS / "elastic_rotor.py", "modes", (0, 6, 24, 60, 125), (0, 6), (24, 125), (6,),
+                      "declared", False, (1e-2, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)),
+    "beam": Family("beam", common.MODELS / "beam_rotor.py", "elements", (15, 62, 250), (2, 4), (15, 62), (4,),
+                   None, True, (1e-2, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4, 1e-4)),
+}
 EL_T, EL_DT, EL_H_COST = 2.0, 0.01, 1e-3
-EL_STEPS = (1e-2, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)  # each divides the output grid spacing
 EL_TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 EL_RATIOS = (1e-1, 1e-3)
 EL_SOLVERS = ("lapacklu", "csparse")
@@ -237,43 +266,47 @@ def rss_mib() -> tuple[float, float]:
     return cur, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def blade_columns(system: Any) -> list[int]:
-    """The blade lag angles ``blade<i>.phi`` (the compared variables)."""
-    return [system.x_index[n] for n in system.x_names if n.startswith("blade") and n.endswith(".phi")]
+def blade_columns(system: Any, fam: Family) -> list[int]:
+    """The blade lag angles ``blade<i>.phi`` (the compared variables): output or state indices."""
+    names = system.y_names if fam.outputs else system.x_names
+    index = {n: k for k, n in enumerate(names)}
+    return [index[n] for n in names if n.startswith("blade") and n.endswith(".phi")]
 
 
-def _idas_reference(system: Any, tgrid: np.ndarray, rtol: float, atol: float) -> np.ndarray:
+def _idas_reference(system: Any, fam: Family, tgrid: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     dae = {"x": system.x_sym, "z": system.y_sym, "t": system.t_sym, "ode": system.numeric(system.f_sym),
            "alg": system.numeric(system.g_sym) - system.y_sym}
     F = ca.integrator("el_ref", "idas", dae, 0.0, tgrid, {"reltol": rtol, "abstol": atol, "linear_solver": "csparse",
                                                          "newton_scheme": "direct", "max_num_steps": 10**8})
-    X = np.array(F(x0=system.x0, z0=newton_outputs(system, system.t0, system.x0))["xf"])
-    return X[blade_columns(system)].T
+    res = F(x0=system.x0, z0=newton_outputs(system, system.t0, system.x0))
+    return np.array(res["zf" if fam.outputs else "xf"])[blade_columns(system, fam)].T
 
 
-def elastic_reference(system: Any, modes: int, tgrid: np.ndarray, cache: Path) -> tuple[np.ndarray, dict[str, Any]]:
+def rotor_reference(system: Any, fam: Family, size: int, tgrid: np.ndarray, cache: Path) -> tuple[np.ndarray, dict[str, Any]]:
     """The blade angles of IDAS at rtol EL_REF_RTOL on ``tgrid``, cached by content hash, and its error estimate."""
-    key = repr((modes, float(tgrid[0]), float(tgrid[-1]), len(tgrid), sorted(system.parameters.items()), EL_REF_RTOL, EL_REF_ATOL,
+    key = repr((size, float(tgrid[0]), float(tgrid[-1]), len(tgrid), sorted(system.parameters.items()), EL_REF_RTOL, EL_REF_ATOL,
                 EL_REF_CHECK_RTOL, ca.__version__))
-    path = cache / f"elastic_ref_{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
+    prefix = "elastic" if fam.name == "elastic" else f"{fam.name}_rotor"  # the elastic rotor's cache files keep their names
+    path = cache / f"{prefix}_ref_{hashlib.sha256(key.encode()).hexdigest()[:16]}.npz"
     if path.exists():
         d = np.load(path)
         return d["phi"], {"path": str(path), "cached": True, "rel_rms_vs_check": float(d["check_err"]), "seconds": float(d["seconds"])}
     t0 = time.perf_counter()
-    phi = _idas_reference(system, tgrid, EL_REF_RTOL, EL_REF_ATOL)
+    phi = _idas_reference(system, fam, tgrid, EL_REF_RTOL, EL_REF_ATOL)
     secs = time.perf_counter() - t0
-    check = _idas_reference(system, tgrid, EL_REF_CHECK_RTOL, EL_REF_CHECK_RTOL * 1e-2)
+    check = _idas_reference(system, fam, tgrid, EL_REF_CHECK_RTOL, EL_REF_CHECK_RTOL * 1e-2)
     err = common.rms_errors(check, phi).thesis
     cache.mkdir(parents=True, exist_ok=True)
     np.savez(path, phi=phi, check_err=err, seconds=secs)
     return phi, {"path": str(path), "cached": False, "rel_rms_vs_check": err, "seconds": secs}
 
 
-def elastic_setup(modes: int) -> tuple[Any, Any, dict[str, Any]]:
-    """Load, structure, code generation, compilation and plan of one size, each timed; memory."""
-    r: dict[str, Any] = {"modes": modes}
+def rotor_setup(fam: Family, size: int) -> tuple[Any, Any, dict[str, Any]]:
+    """Load, structure, code generation, compilation, the split (the analysis for the default) and
+    plan of one size, each timed; memory."""
+    r: dict[str, Any] = {fam.size: size}
     t0 = time.perf_counter()
-    s = load(ELASTIC, modes=modes)
+    s = load(fam.path, **{fam.size: size})
     _ = s.f, s.g, s.jac_g_y
     r["symbolic_s"] = time.perf_counter() - t0
     r["n"], r["n_y"] = s.n_x, s.n_y
@@ -288,28 +321,39 @@ def elastic_setup(modes: int) -> tuple[Any, Any, dict[str, Any]]:
     t0 = time.perf_counter()
     build_library(s, st)
     r["compile_s"] = max(0.0, time.perf_counter() - t0 - r["codegen_s"])
-    sp = make_split(s, "declared")
+    t0 = time.perf_counter()
+    sp = make_split(s, fam.split) if fam.split else resolve_split(s, get_method("heerk4"), None, EL_H_COST)
+    r["analysis_s"] = time.perf_counter() - t0
+    r["split"] = sp.name
     t0 = time.perf_counter()
     make_plan(s, sp, RunOptions(get_method("heerk4"), EL_H_COST, EL_T))
     r["plan_s"] = time.perf_counter() - t0
-    r["setup_s"] = r["symbolic_s"] + r["structure_s"] + r["codegen_s"] + r["compile_s"] + r["plan_s"]
+    r["setup_s"] = r["symbolic_s"] + r["structure_s"] + r["codegen_s"] + r["compile_s"] + r["analysis_s"] + r["plan_s"]
     r["rss_mib"], r["peak_rss_mib"] = rss_mib()
     r["blocks"] = sorted({len(b) for b in sp.blocks() if np.any(sp.S[np.ix_(b, b)])})
+    r["phi_functions"] = sorted({m.kind for m in phi_methods(s, sp)})
     return s, sp, r
 
 
-def symdae_elastic(system: Any, split: Any, h: float, tgrid: np.ndarray, phi_ref: np.ndarray | None, repeats: int) -> dict[str, Any]:
-    """heerk4, compiled, declared split at step ``h``: integration time (median), per step, error."""
+def symdae_rotor(system: Any, fam: Family, split: Any, h: float, tgrid: np.ndarray, phi_ref: np.ndarray | None,
+                 repeats: int) -> dict[str, Any]:
+    """heerk4, compiled, at step ``h`` with ``split`` (the family's, or None: the analysis's choice at
+    ``h``): integration time (median), per step, error; the whole call of the first repeat (with
+    the analysis at ``h`` for the default split) and of the last."""
     every = max(1, round(EL_DT / h)) if h <= EL_DT else 1
-    walls, sol = [], None
+    walls, sol, calls = [], None, []
     for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
         sol = simulate(system, method="heerk4", step=h, until=EL_T, split=split, every=every)
+        calls.append(time.perf_counter() - t0)
         walls.append(sol.stats.wall_s)
     assert sol is not None
-    out = {"h": h, "time_s": common.median(walls), "steps": sol.stats.steps, "per_step_s": common.median(walls) / sol.stats.steps,
-           "backend": sol.backend}
+    out = {"h": h, "split": sol.split, "time_s": common.median(walls), "total_s": calls[-1], "first_call_s": calls[0],
+           "steps": sol.stats.steps,
+           "per_step_s": common.median(walls) / sol.stats.steps, "backend": sol.backend}
     if phi_ref is not None:
-        out.update(common.errors_on_reference(tgrid, phi_ref, sol.t, sol.x[:, blade_columns(system)]).as_dict())
+        phi = sol.y if fam.outputs else sol.x
+        out.update(common.errors_on_reference(tgrid, phi_ref, sol.t, phi[:, blade_columns(system, fam)]).as_dict())
     return out
 
 
@@ -318,12 +362,13 @@ def _fastest(rows: list[dict[str, Any]], target: float) -> dict[str, Any] | None
     return min(ok, key=lambda r: r["time_s"]) if ok else None
 
 
-def elastic_peers(system: Any, tgrid: np.ndarray, phi_ref: np.ndarray, repeats: int, quick: bool) -> list[dict[str, Any]]:
+def rotor_peers(system: Any, fam: Family, tgrid: np.ndarray, phi_ref: np.ndarray, repeats: int, quick: bool) -> list[dict[str, Any]]:
     """The IDAS ladders (dense and sparse LU, two atol ratios) at one size."""
     rows = []
     tols = EL_TOLS[:3] if quick else EL_TOLS
     for solver in EL_SOLVERS:
-        peer = work_precision.CasadiPeer("idas", system=system, cols=blade_columns(system), linear_solver=solver)
+        peer = work_precision.CasadiPeer("idas", system=system, cols=blade_columns(system, fam), linear_solver=solver,
+                                         outputs=fam.outputs)
         for ratio in EL_RATIOS:
             for tol in tols:
                 setting = {"rtol": tol, "atol": ratio * tol}
@@ -336,69 +381,87 @@ def elastic_peers(system: Any, tgrid: np.ndarray, phi_ref: np.ndarray, repeats: 
     return rows
 
 
-def run_elastic(quick: bool, repeats: int, out: Path, peer_modes: list[int] | None = None) -> dict[str, Any]:
-    """All elastic-rotor sizes: set-up and cost per step; the IDAS comparison at ``peer_modes``."""
-    modes_list = EL_MODES_QUICK if quick else EL_MODES_FULL
-    if peer_modes is None:
-        peer_modes = list(EL_PEER_MODES_QUICK if quick else EL_PEER_MODES_FULL)
+def run_rotor(fam: Family, quick: bool, repeats: int, out: Path, peer_sizes: list[int] | None = None) -> dict[str, Any]:
+    """All sizes of a rotor family: set-up and cost per step; the IDAS comparison at ``peer_sizes``."""
+    sizes = fam.sizes_quick if quick else fam.sizes
+    if peer_sizes is None:
+        peer_sizes = list(fam.peers_quick if quick else fam.peers)
     tgrid = np.arange(int(round(EL_T / EL_DT)) + 1) * EL_DT
     rows, comparisons = [], []
-    for modes in modes_list:
-        s, sp, r = elastic_setup(modes)
-        r["cost"] = symdae_elastic(s, sp, EL_H_COST, tgrid, None, repeats)
+    for size in sizes:
+        s, sp, r = rotor_setup(fam, size)
+        r["cost"] = symdae_rotor(s, fam, sp, EL_H_COST, tgrid, None, repeats)
         r["per_step_s"] = r["cost"]["per_step_s"]
-        log(f"elastic modes={modes} n={r['n']}: setup {r['setup_s']:.2f} s (symbolic {r['symbolic_s']:.2f}, codegen {r['codegen_s']:.2f}, "
-            f"compile {r['compile_s']:.2f}, plan {r['plan_s']:.2f}), RSS {r['rss_mib']:.0f} MiB (peak {r['peak_rss_mib']:.0f}); "
-            f"per step {r['per_step_s'] * 1e6:.1f} us")
+        log(f"{fam.name} {fam.size}={size} n={r['n']}: setup {r['setup_s']:.2f} s (symbolic {r['symbolic_s']:.2f}, codegen "
+            f"{r['codegen_s']:.2f}, compile {r['compile_s']:.2f}, analysis {r['analysis_s']:.2f} -> {r['split']}, plan "
+            f"{r['plan_s']:.2f}), RSS {r['rss_mib']:.0f} MiB (peak {r['peak_rss_mib']:.0f}); per step {r['per_step_s'] * 1e6:.1f} us")
         rows.append(r)
-        if modes in peer_modes:
-            phi_ref, ref_info = elastic_reference(s, modes, tgrid, out / "cache")
+        if size in peer_sizes:
+            phi_ref, ref_info = rotor_reference(s, fam, size, tgrid, out / "cache")
             log(f"  reference {ref_info}")
             sym = []
-            for h in EL_STEPS:
+            for h in fam.steps:
+                split = sp if fam.split else None  # the default split: the analysis's choice at each step
                 try:
-                    res = symdae_elastic(s, sp, h, tgrid, phi_ref, repeats)
+                    res = symdae_rotor(s, fam, split, h, tgrid, phi_ref, repeats)
                 except SymdaeError as exc:
                     res = {"h": h, "status": "diverged", "message": str(exc)[:160]}
                 sym.append(res)
-                log(f"    symdae heerk4 declared h {h:g}: {fmt(res.get('time_s'))} s, rel RMS {fmt(res.get('rel_rms'))}")
-            peers = elastic_peers(s, tgrid, phi_ref, repeats, quick)
-            cmp_row: dict[str, Any] = {"modes": modes, "n": s.n_x, "reference": ref_info, "symdae": sym, "peers": peers}
+                log(f"    symdae heerk4 {res.get('split', fam.split or 'default')} h {h:g}: {fmt(res.get('time_s'))} s "
+                    f"(whole call {fmt(res.get('total_s'))} s), rel RMS {fmt(res.get('rel_rms'))}")
+            peers = rotor_peers(s, fam, tgrid, phi_ref, repeats, quick)
+            reached = [x for x in sym if x.get("rel_rms") is not None and x["rel_rms"] <= 1e-5]
+            cmp_row: dict[str, Any] = {fam.size: size, "n": s.n_x, "reference": ref_info, "symdae": sym, "peers": peers,
+                                       "largest_step_1e-5": max((x["h"] for x in reached), default=None)}
             for target in work_precision.TARGETS:
                 best, peer = _fastest(sym, target), _fastest(peers, target)
                 cmp_row[f"target_{target:g}"] = {"symdae": best, "peer": peer,
-                                                 "speedup": (peer["time_s"] / best["time_s"]) if best and peer else None}
+                                                 "speedup": (peer["time_s"] / best["time_s"]) if best and peer else None,
+                                                 "speedup_whole_call": ((peer["setup_s"] + peer["time_s"]) / best["total_s"])
+                                                 if best and peer else None}
             comparisons.append(cmp_row)
     ns = [r["n"] for r in rows]
-    expo = {k: fit_exponent(ns, [r[k] for r in rows]) for k in ("per_step_s", "symbolic_s", "codegen_s", "compile_s", "plan_s", "setup_s")}
-    return {"rows": rows, "comparisons": comparisons, "exponents": expo, "T": EL_T, "dt": EL_DT, "h_cost": EL_H_COST}
+    keys = ("per_step_s", "symbolic_s", "codegen_s", "compile_s", "analysis_s", "plan_s", "setup_s")
+    expo = {k: fit_exponent(ns, [r[k] for r in rows]) for k in keys}
+    return {"family": fam.name, "size_parameter": fam.size, "rows": rows, "comparisons": comparisons, "exponents": expo,
+            "T": EL_T, "dt": EL_DT, "h_cost": EL_H_COST}
 
 
-def elastic_markdown(res: dict[str, Any], command: str) -> str:
+def rotor_markdown(fam: Family, res: dict[str, Any], command: str) -> str:
     rows = res["rows"]
     t1 = markdown_table(
-        ["modes", "n", "loop sizes", "S blocks", "symbolic [s]", "codegen [s]", "C [MB]", "compile [s]", "plan [s]", "set-up [s]",
-         "RSS [MiB]", "peak RSS [MiB]", "per step [us]"],
-        [[r["modes"], r["n"], str(r["loop_sizes"]), str(r["blocks"]), r["symbolic_s"], r["codegen_s"], r["c_bytes"] / 1e6, r["compile_s"],
-          r["plan_s"], r["setup_s"], r["rss_mib"], r["peak_rss_mib"], r["per_step_s"] * 1e6] for r in rows])
+        [fam.size, "n", "loop sizes", "S blocks", "split", "phi-functions", "symbolic [s]", "codegen [s]", "C [MB]", "compile [s]",
+         "analysis [s]", "plan [s]", "set-up [s]", "RSS [MiB]", "peak RSS [MiB]", "per step [us]"],
+        [[r[fam.size], r["n"], str(r["loop_sizes"]), str(r["blocks"]), r["split"], ", ".join(r["phi_functions"]), r["symbolic_s"],
+          r["codegen_s"], r["c_bytes"] / 1e6, r["compile_s"], r["analysis_s"], r["plan_s"], r["setup_s"], r["rss_mib"],
+          r["peak_rss_mib"], r["per_step_s"] * 1e6] for r in rows])
     t2 = markdown_table(["quantity", "growth exponent p (time ~ n^p)"], [[k, fmt(v)] for k, v in res["exponents"].items()])
     cells = []
     for c in res["comparisons"]:
         for target in work_precision.TARGETS:
             d = c[f"target_{target:g}"]
             sb, pb = d["symdae"], d["peer"]
-            cells.append([c["n"], fmt(target), f"{fmt(sb['time_s'])} s (h = {fmt(sb['h'])})" if sb else "not reached",
-                          f"{fmt(pb['time_s'])} s ({pb['peer']}, rtol {fmt(pb['rtol'])}, atol {fmt(pb['atol'])})" if pb else "not reached",
-                          f"{d['speedup']:.3g}x" if d["speedup"] else "-"])
-    t3 = markdown_table(["n", "target rel RMS", "symdae heerk4 declared", "fastest IDAS", "speed-up"], cells)
+            cells.append([c["n"], fmt(target),
+                          f"{fmt(sb['time_s'])} s, whole call {fmt(sb['total_s'])} s ({sb['split']}, h = {fmt(sb['h'])})" if sb else "not reached",
+                          f"{fmt(pb['time_s'])} s, with set-up {fmt(pb['setup_s'] + pb['time_s'])} s ({pb['peer']}, rtol {fmt(pb['rtol'])}, "
+                          f"atol {fmt(pb['atol'])})" if pb else "not reached",
+                          f"{d['speedup']:.3g}x" if d["speedup"] else "-",
+                          f"{d['speedup_whole_call']:.3g}x" if d["speedup_whole_call"] else "-"])
+    t3 = markdown_table(["n", "target rel RMS", "symdae heerk4", "fastest IDAS", "speed-up (integration)", "speed-up (whole call)"], cells)
+    largest = "; ".join(f"n = {c['n']}: {fmt(c['largest_step_1e-5']) if c['largest_step_1e-5'] else 'none of the ladder'}"
+                        for c in res["comparisons"])
     refs = "; ".join(f"n = {c['n']}: rel RMS of the rtol {EL_REF_CHECK_RTOL:g} run against it {fmt(c['reference']['rel_rms_vs_check'])}"
                      for c in res["comparisons"])
+    split = f"{fam.split} split" if fam.split else "the default split (the analysis's choice at each step)"
     return (
-        f"# Cost growth and work-precision: heerk4 compiled on models/elastic_rotor.py (4 blades, declared split, T = {EL_T:g})\n\n"
+        f"# Cost growth and work-precision: heerk4 compiled on {fam.path.relative_to(common.ROOT)} (4 blades, {split}, T = {EL_T:g})\n\n"
         f"Machine: {common.machine_line()}\n\nCommand: `{command}`\n\n"
         f"## Set-up and cost per step (h = {EL_H_COST:g})\n\n" + t1 + "\n\n" + t2 + "\n\n"
         "## Integration time at the error targets (blade lag angles, rel RMS, thesis convention)\n\n" + t3 + "\n\n"
-        "symdae time = stats.wall_s (integration only); IDAS time = the integrator call (construction and JIT excluded). "
+        f"Largest step of the ladder reaching rel RMS 1e-5: {largest}.\n\n"
+        "symdae time = stats.wall_s (integration only), whole call = the last repeat's simulate() call (the first, with the "
+        "analysis at that step for the default split, is first_call_s in the JSON); "
+        "IDAS time = the integrator call, with set-up = construction and JIT. "
         f"Reference: IDAS CSparse rtol {EL_REF_RTOL:g}, atol {EL_REF_ATOL:g} ({refs}).\n"
     )
 
@@ -409,32 +472,40 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", type=int, nargs="*")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", type=Path, default=common.OUT)
-    ap.add_argument("--model", choices=("heat", "elastic", "all"), default="all", help="which model family to measure (default: both)")
-    ap.add_argument("--elastic-peers", type=int, nargs="*", help="elastic rotor: the modes counts with the IDAS comparison (default 24 125; none: cost table only)")
+    ap.add_argument("--model", choices=("heat", "elastic", "beam", "all"), default="all",
+                    help="which model family to measure (default: heat and elastic)")
+    ap.add_argument("--peers", "--elastic-peers", dest="peers", type=int, nargs="*",
+                    help="rotor families: the sizes with the IDAS comparison (default: elastic 24 125, beam 15 62; none: cost table only)")
+    ap.add_argument("--rotor-sizes", type=int, nargs="*", help="rotor families: the sizes measured (default: the family's)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     rc = 0
     if args.model in ("heat", "all"):
         rc = run_heat(args)
-    if args.model in ("elastic", "all"):
+    for name in (("elastic",) if args.model == "all" else (args.model,) if args.model in FAMILIES else ()):
+        fam = FAMILIES[name]
+        if args.rotor_sizes:
+            fam = replace(fam, sizes=tuple(args.rotor_sizes), sizes_quick=tuple(args.rotor_sizes))
         tmp = Path(tempfile.mkdtemp(prefix="symdae-scaling-"))
         os.environ["SYMDAE_GENERATED"] = str(tmp)  # fresh build root: compile times are real compiles
         load_start, t_start = common.load_average(), time.perf_counter()
         try:
-            res = run_elastic(args.quick, 1 if args.quick else args.repeats, args.out, args.elastic_peers)
+            res = run_rotor(fam, args.quick, 1 if args.quick else args.repeats, args.out, args.peers)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
-        cmd = "python benchmarks/scaling.py --model elastic" + (" --quick" if args.quick else "")
-        if args.elastic_peers is not None:
-            cmd += " --elastic-peers " + " ".join(str(m) for m in args.elastic_peers)
-        md = elastic_markdown(res, cmd)
+        cmd = f"python benchmarks/scaling.py --model {name}" + (" --quick" if args.quick else "")
+        if args.peers is not None:
+            cmd += " --peers " + " ".join(str(m) for m in args.peers)
+        if args.rotor_sizes:
+            cmd += " --rotor-sizes " + " ".join(str(m) for m in args.rotor_sizes)
+        md = rotor_markdown(fam, res, cmd)
         print("\n" + md)
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "scaling_elastic.md").write_text(md)
-        common.write_json(args.out / "scaling_elastic.json", {"machine": common.machine(), "load_average_start": load_start,
-                                                               "load_average_end": common.load_average(), "quick": args.quick, **res,
-                                                               "wall_s": time.perf_counter() - t_start})
-        log(f"wrote {args.out / 'scaling_elastic.json'} ({time.perf_counter() - t_start:.1f} s)")
+        (args.out / f"scaling_{name}.md").write_text(md)
+        common.write_json(args.out / f"scaling_{name}.json", {"machine": common.machine(), "load_average_start": load_start,
+                                                             "load_average_end": common.load_average(), "quick": args.quick, **res,
+                                                             "wall_s": time.perf_counter() - t_start})
+        log(f"wrote {args.out / f'scaling_{name}.json'} ({time.perf_counter() - t_start:.1f} s)")
     return rc
 
 

@@ -247,8 +247,9 @@ class CasadiPeer:
     err_floor = ERR_FLOOR
 
     def __init__(self, plugin: str, Ks: float = 3e4, system: Any = None, cols: list[int] | None = None,
-                 linear_solver: str | None = None) -> None:
-        """The rotor at ``Ks`` (the form ``plugin`` needs), or any ``system`` with the compared state ``cols``.
+                 linear_solver: str | None = None, outputs: bool = False) -> None:
+        """The rotor at ``Ks`` (the form ``plugin`` needs), or any ``system`` with the compared state ``cols``
+        (output ``cols`` with ``outputs``, DAE form only).
 
         ``linear_solver`` replaces the dense ``lapacklu`` of :data:`CASADI_OPTIONS` (e.g.
         ``csparse``, CasADi's sparse direct LU) and is named in the contender's name.
@@ -264,7 +265,8 @@ class CasadiPeer:
         else:
             self.dae = {"x": s.x_sym, "t": s.t_sym, "ode": s.numeric(s.f_sym)}
         self.cols = cols if cols is not None else common.phi_columns(s)
-        self.x0_phi = s.x0[self.cols]
+        self.outputs = outputs
+        self.x0_phi = (self.args["z0"] if outputs else s.x0)[self.cols]
         form = "DAE form" if plugin == "idas" else "monolithic form"
         self.note = f"{form}; options {self._options_text()}"
 
@@ -284,7 +286,7 @@ class CasadiPeer:
         except RuntimeError as exc:
             return {"status": "failed", "message": str(exc).strip().splitlines()[-1][:160], "setup_s": setup}
         st = F.stats()
-        phi = np.array(res["xf"])[self.cols, :].T
+        phi = np.array(res["zf" if self.outputs else "xf"])[self.cols, :].T
         if phi.shape[0] == len(t_ref) - 1:  # CasADi versions that omit the initial point
             phi = np.vstack([self.x0_phi[None, :], phi])
         err = common.rms_errors(phi, phi_ref)

@@ -55,7 +55,7 @@ from symdae.analysis.prediction import DEFAULT_HORIZON
 from symdae.analysis.results import Analysis, Candidate, Survey
 from symdae.analysis.sampling import DEFAULT_PRELIMINARY, DEFAULT_SAMPLES, MAX_PRELIMINARY_STEPS
 from symdae.analysis.survey import runnable_candidates, survey
-from symdae.analysis.trial import Trial, run_trial, trial_steps
+from symdae.analysis.trial import TRIAL_MIN_STEPS, Trial, run_trial, trial_steps
 from symdae.codegen.build import default_root
 from symdae.errors import SplitError
 from symdae.fileio import atomic_output
@@ -86,7 +86,7 @@ DEFAULT_STEP = 1e-3
 #: How the reason of a recommended split begins (the CLI shows "the analysis's choice").
 CHOSEN_BY_ANALYSIS = "chosen by the analysis"
 #: Version of the cached analysis's format (bumped when the policy changes).
-CACHE_VERSION = 7
+CACHE_VERSION = 8
 
 
 def _trial_key(split: Split) -> tuple:
@@ -103,7 +103,8 @@ def trials(system: System, method: Method, candidates: Sequence[Candidate], step
     to 1e-10, so the prediction does not depend on which runs it), else on the reference
     backend, counted at :data:`PYTHON_FACTOR` times the compiled cost plus :data:`PYTHON_STEP_OPS`.  Candidates whose three runs
     are predicted to cost more than :data:`TRIAL_BUDGET` operations get a trial marked "not
-    tried"; splits that would run identically share one.  ``relinearised`` runs first where
+    tried" (the window shrinks, down to ``TRIAL_MIN_STEPS``, until the cheapest candidate that
+    holds a stiff part fits); splits that would run identically share one.  ``relinearised`` runs first where
     it is stable and affordable: its run at ``h/4`` (if its triple converges) is the common
     reference of the others (:mod:`symdae.analysis.trial`: a frozen split's own finer runs can
     share its error).
@@ -113,9 +114,16 @@ def trials(system: System, method: Method, candidates: Sequence[Candidate], step
     where = {c.name: "compiled" if compiled and c.name in runnable_candidates(system, "compiled") else "python" for c in stable}
     per_step = {c.name: c.cost.total if where[c.name] == "compiled" else PYTHON_FACTOR * c.cost.total + PYTHON_STEP_OPS
                 for c in stable}
-    # one window for all (their errors are compared), as long as the costliest affordable trial allows
+    # one window for all (their errors are compared), as long as the costliest affordable trial allows;
+    # shorter where no split that holds a stiff part fits the budget over the full window (a large
+    # model: the finite-element rotor at n = 4014 costs 4e7 operations per step)
     affordable = [ops for ops in per_step.values() if 7 * trial_steps(step, preliminary) * ops <= TRIAL_BUDGET]
     steps = trial_steps(step, preliminary, max(affordable, default=math.inf))
+    holding = [per_step[c.name] for c in stable if c.split.tracking is not None or np.any(c.split.S)]
+    if holding and 7 * steps * min(holding) > TRIAL_BUDGET:
+        steps = max(TRIAL_MIN_STEPS, int(TRIAL_BUDGET / (7 * min(holding))))
+        log.info("trial window shortened to %d steps of h = %g: the cheapest split that holds a stiff part costs %.3g "
+                 "operations per step", steps, step, min(holding))
     out: dict[str, Trial] = {}
     done: dict[tuple, Trial] = {}
     reference = None

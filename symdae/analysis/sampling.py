@@ -11,7 +11,8 @@ part held exactly: the ``declared`` or the ``structural`` split, whichever the c
 ``rho(J - S)``, which on a coupled model can be far larger than what the explicit part needs
 for stability (the finite-element rotor with 62 elements per blade: ``rho(J - S) = 2.4e5``,
 where heerk4 runs stably at ``h = 1e-3``): the run first tries the step that covers the
-preliminary length in :data:`PRELIMINARY_STEPS` steps, and after a failure (divergence, a
+preliminary length in :data:`PRELIMINARY_STEPS` steps (fewer where they would cost more
+than :data:`PRELIMINARY_OPS` operations), and after a failure (divergence, a
 Newton failure) a step 4 times smaller over a 4 times shorter span (the same number of
 steps), down to ``0.5 / rho(J - S)``.  The sampled span is then shorter than requested (the
 analysis says so).
@@ -47,8 +48,12 @@ DEFAULT_SAMPLES = 5
 MAX_PRELIMINARY_STEPS = 1_000_000
 #: Most steps of an explicit preliminary run before it holds the linear part exactly.
 EXPLICIT_STEPS_MAX = 20_000
-#: Steps of one attempt of a preliminary run that holds the linear part (module docstring).
+#: Steps of one attempt of a preliminary run that holds the linear part (module docstring) ...
 PRELIMINARY_STEPS = 2_000
+#: ... at most this many predicted operations (:mod:`symdae.analysis.cost`; fewer steps, as
+#: few as :data:`PRELIMINARY_STEPS_MIN`, on a large model).
+PRELIMINARY_OPS = 1e10
+PRELIMINARY_STEPS_MIN = 100
 
 #: A point of the trajectory: ``(t, x, y)``.
 Point = tuple[float, np.ndarray, np.ndarray]
@@ -62,16 +67,31 @@ def jacobian(system: System, point: Point) -> np.ndarray | LinearOperator:
     return reduced_jacobian_operator(system, t, x, y)
 
 
-def _held_split(system: System, J0: np.ndarray | LinearOperator) -> tuple[Split, float]:
-    """The cheaper of ``declared`` (if the model declares any ``S``) and ``structural``, and the
-    step ``0.5 / rho(J - S)`` that bounds its attempts from below."""
+def _held_split(system: System, J0: np.ndarray | LinearOperator) -> tuple[Split, float, int]:
+    """The cheaper of ``declared`` (if the model declares any ``S``) and ``structural``, the
+    step ``0.5 / rho(J - S)`` that bounds its attempts from below, and the steps of an attempt."""
     method = get_method("heerk4")
     splits = [make_split(system, "structural")]
     if np.any(system.S_declared):
         splits.insert(0, make_split(system, "declared"))
-    S = min(splits, key=lambda sp: step_cost(system, method, sp).total)
+    costs = [step_cost(system, method, sp).total for sp in splits]
+    k = int(np.argmin(costs))
+    S = splits[k]
+    steps = int(min(PRELIMINARY_STEPS, max(PRELIMINARY_STEPS_MIN, PRELIMINARY_OPS / costs[k])))
     remainder = J0 - S.S if isinstance(J0, np.ndarray) else J0 - LinearOperator(J0.shape, matvec=lambda v: S.S @ v)
-    return S, min(1e-3, 0.5 / max(spectral_radius(remainder), 1e-12))
+    return S, min(1e-3, 0.5 / max(spectral_radius(remainder), 1e-12)), steps
+
+
+def backoff(h_min: float, preliminary: float, steps: int = PRELIMINARY_STEPS) -> list[tuple[float, float]]:
+    """The ``(step, span)`` attempts of a preliminary run that holds the linear part (module
+    docstring): ``steps`` steps over ``preliminary``, then a step and a span 4 times smaller
+    after each failure, the last at ``h_min`` (never a step below it)."""
+    h, length = max(h_min, preliminary / steps), preliminary
+    out = [(h, length)]
+    while h > h_min:
+        h, length = max(h / 4, h_min), length / 4
+        out.append((h, length))
+    return out
 
 
 def _run(system: System, method: str, split: Split, h: float, length: float, samples: int,
@@ -106,13 +126,8 @@ def sample_points(
     if preliminary / h <= EXPLICIT_STEPS_MAX:
         attempts = [("herk4", make_split(system, "none"), h, preliminary)]
     else:
-        split, h_min = _held_split(system, J0)
-        h, length, attempts = max(h_min, preliminary / PRELIMINARY_STEPS), preliminary, []
-        while True:
-            attempts.append(("heerk4", split, h, length))
-            if h <= h_min:
-                break
-            h, length = max(h / 4, h_min), length / 4
+        split, h_min, steps = _held_split(system, J0)
+        attempts = [("heerk4", split, h, length) for h, length in backoff(h_min, preliminary, steps)]
     for k, (method, split, h, length) in enumerate(attempts):
         length = min(length, MAX_PRELIMINARY_STEPS * h)
         try:

@@ -196,6 +196,25 @@ class Equations:
         return ca.Function("sparse_jacobians", self.arguments, list(self.partials_sym))
 
     @cached_property
+    def structural_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, ca.Function]:
+        """The entries of ``df/dx`` inside each submodel's diagonal block that depend on the
+        parameters only (on none of ``t``, ``x``, ``y``, ``u``): their rows, columns, owning
+        submodel, and ``values(p)`` (the structural split, :mod:`symdae.splits.strategies`).
+        One dependency sweep over all entries (``which_depends``), once per set of equations."""
+        jx = self.partials_sym[0]
+        rows, cols = (np.asarray(a, dtype=np.int64) for a in jx.sparsity().get_triplet())
+        owner = np.repeat(np.arange(len(self.submodels)), [s.x.numel() for s in self.submodels])
+        entries = jx.nz[:]
+        if len(rows):
+            variables = ca.vertcat(self.t_sym, self.x_sym, self.y_sym, self.u_sym)
+            depends = np.asarray(ca.which_depends(entries, variables, 1, True), dtype=bool)
+            keep = np.flatnonzero((owner[rows] == owner[cols]) & ~depends)
+        else:
+            keep = np.zeros(0, dtype=np.int64)
+        values = entries[keep.tolist()] if len(keep) else ca.SX(0, 1)
+        return rows[keep], cols[keep], owner[rows[keep]], ca.Function("structural_entries", [self.p_sym], [values])
+
+    @cached_property
     def coupled_rows(self) -> tuple[int, ...]:
         """The rows of ``f`` that are not linear in ``x`` with constant coefficients (ascending).
 
@@ -208,7 +227,7 @@ class Equations:
         n = f.shape[0]
         other = ca.vertcat(self.t_sym, self.y_sym, self.u_sym)
         coupled = set(ca.jacobian(f, other).sparsity().get_triplet()[0]) if other.numel() else set()
-        jx = ca.jacobian(f, self.x_sym)
+        jx = self.partials_sym[0]
         rows, _cols = jx.sparsity().get_triplet()
         variables = ca.vertcat(self.x_sym, other)
         # One dependency sweep over all the entries, and the constant terms found in CasADi
@@ -229,7 +248,7 @@ class Equations:
     def linear_jacobian_fn(self) -> ca.Function:
         """``J_lin(p)``: the ``x``-Jacobian of the :attr:`linear_rows` of ``f`` (sparse), ``f = J_lin x`` there."""
         rows = list(self.linear_rows)
-        J = ca.jacobian(self.coupled[0][rows], self.x_sym) if rows else ca.SX(0, self.x_sym.numel())
+        J = self.partials_sym[0][rows, :] if rows else ca.SX(0, self.x_sym.numel())
         return ca.Function("linear_jacobian", [self.p_sym], [J])
 
     @cached_property

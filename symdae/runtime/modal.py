@@ -48,7 +48,7 @@ NumPy) is done once per ``S``; every one is checked by its residual ``||S_b P - 
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -249,18 +249,20 @@ def _second_order(Sb: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _basis(Q: np.ndarray, lam: np.ndarray, pairs: np.ndarray, Sb: np.ndarray, kind: str,
-           scale: np.ndarray | None = None) -> Decomposition | str:
+           scale: np.ndarray | None = None,
+           inverse: Callable[[], tuple[float, np.ndarray]] | None = None) -> Decomposition | str:
     """A non-orthogonal :class:`Decomposition` ``P = diag(scale) Q`` of ``S_b`` from the basis ``Q`` of
     the balanced block ``A = diag(scale)^-1 S_b diag(scale)`` (``scale = 1``: ``A = S_b``), once the
-    condition of ``Q`` and the residual ``||A Q - Q B||`` pass (else why not)."""
+    condition of ``Q`` and the residual ``||A Q - Q B||`` pass (else why not); ``inverse``: the
+    condition and the inverse of ``Q`` from its structure (else from ``Q``)."""
     m = len(lam)
     scale = np.ones(m) if scale is None else scale
     A = Sb / scale[:, None] * scale[None, :]
     with single_threaded():
-        cond = float(np.linalg.cond(Q))
+        cond, Qinv = inverse() if inverse is not None else (float(np.linalg.cond(Q)), None)
         if not cond <= COND_MAX:
             return f"{kind}: basis of condition {cond:.3g} > {COND_MAX:.0e}"
-        Qinv = np.linalg.inv(Q)
+        Qinv = np.linalg.inv(Q) if Qinv is None else Qinv
     B = np.diag(lam)
     for j, Bj in enumerate(pairs):
         B[2 * j:2 * j + 2, 2 * j:2 * j + 2] = Bj
@@ -302,7 +304,15 @@ def _mechanical(Sb: np.ndarray) -> Decomposition | str:
     pairs[:, 0, 1] = 1.0
     pairs[:, 1, 0] = lam
     pairs[:, 1, 1] = c
-    return _basis(Q, np.zeros(m), pairs, Sb, "mechanical")
+
+    def inverse() -> tuple[float, np.ndarray]:  # P = diag(Phi, Phi): cond(P) = cond(Phi), P^-1 = diag(Phi^-1, Phi^-1)
+        Phinv = np.linalg.inv(Phi)
+        W = np.zeros((m, m))
+        W[0:m:2, pos] = Phinv
+        W[1:m:2, vel] = Phinv
+        return float(np.linalg.cond(Phi)), W
+
+    return _basis(Q, np.zeros(m), pairs, Sb, "mechanical", inverse=inverse)
 
 
 def _eigenvectors(Sb: np.ndarray) -> Decomposition | str:

@@ -77,27 +77,17 @@ def split_structural(system: System, **_options: object) -> Split:
 
     Entry ``(k, l)`` of block ``i`` is taken when ``d f_i[k] / d x_i[l]`` depends on no
     symbol but parameters (whose values are substituted), i.e. on none of ``t``, ``x``,
-    ``y`` (the coupled inputs).
+    ``y`` (the coupled inputs) and ``u`` (the external inputs)
+    (:attr:`~symdae.model.system.Equations.structural_entries`).
     """
     n = system.n_x
     S = np.zeros((n, n))
-    variables = ca.vertcat(system.t_sym, system.x_sym, system.y_sym)
-    per_sub: list[str] = []
-    for sub, blk in zip(system.submodels, system.state_blocks, strict=True):
-        if sub.n_x == 0:
-            continue
-        jac = system.numeric(ca.jacobian(system.f_sym[blk.start:blk.stop], system.x_sym[blk.start:blk.stop]))
-        rows, cols = (np.asarray(a, dtype=np.int64) for a in jac.sparsity().get_triplet())
-        found = 0
-        if len(rows):
-            entries = jac.nz[:]
-            const = np.flatnonzero(~np.asarray(ca.which_depends(entries, variables, 1, True), dtype=bool))
-            if len(const):
-                values = np.asarray(ca.evalf(entries[const.tolist()]), dtype=float).ravel()
-                keep = values != 0.0
-                S[blk.start + rows[const[keep]], blk.start + cols[const[keep]]] = values[keep]
-                found = int(np.count_nonzero(keep))
-        per_sub.append(f"{sub.name}: {found} of {sub.n_x * sub.n_x} entries")
+    rows, cols, owner, values_fn = system.equations.structural_entries
+    values = np.asarray(values_fn(system.p_values), dtype=float).ravel() if len(rows) else np.zeros(0)
+    keep = values != 0.0
+    S[rows[keep], cols[keep]] = values[keep]
+    found = np.bincount(owner[keep], minlength=len(system.submodels))
+    per_sub = [f"{sub.name}: {found[k]} of {sub.n_x * sub.n_x} entries" for k, sub in enumerate(system.submodels) if sub.n_x]
     reason = "constant-coefficient linear part of each f_i in x_i, found symbolically (" + "; ".join(per_sub) + ")"
     return Split("structural", S, reason)
 

@@ -14,6 +14,7 @@ import pytest
 import scipy.sparse as sp
 
 from symdae.analysis.choice import analyze
+from symdae.analysis.sampling import PRELIMINARY_STEPS, backoff, sample_points
 from symdae.codegen.cc import DEFAULT_OPT, optimisation
 from symdae.export import export_plan, unit_flags
 from symdae.spectra import DENSE_EIG_MAX, largest_eigenvalues, spectral_radius
@@ -106,3 +107,22 @@ def test_the_compiler_gets_the_hard_stack_limit() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT).stdout
     soft, hard = eval(out)  # noqa: S307 (our own list of two strings)
     assert soft == hard
+
+
+def test_the_preliminary_run_backs_off_from_a_budgeted_step() -> None:
+    """2000 steps over the preliminary length first, then step and span 4x smaller per failure,
+    never below the step 0.5 / rho(J - S) (the old fixed choice)."""
+    assert backoff(1e-6, 1.0) == [(5e-4, 1.0), (1.25e-4, 0.25), (3.125e-5, 0.0625), (7.8125e-6, 0.015625),
+                                  (1.953125e-6, 0.00390625), (1e-6, 0.0009765625)]
+    assert backoff(1e-3, 1.0) == [(1e-3, 1.0)]
+    assert all(span / h <= PRELIMINARY_STEPS * (1 + 1e-12) for h, span in backoff(1e-7, 2.0))  # within the budget
+
+
+def test_a_coupled_stiff_model_is_sampled_over_the_whole_preliminary_run() -> None:
+    """The finite-element rotor (15 elements per blade): rho(J - S) = 3.4e3 would ask for
+    h = 1.5e-4 (6800 steps); the first budgeted attempt (h = 5e-4, the declared split with its
+    modal blades) is stable, and the samples span the requested unit of time."""
+    system = load(ROOT / "models/beam_rotor.py", elements=15)
+    points = sample_points(system)
+    assert len(points) == 5 and math.isclose(points[-1][0], system.t0 + 1.0)
+    assert all(np.all(np.isfinite(x)) for _, x, _ in points)

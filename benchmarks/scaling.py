@@ -276,8 +276,10 @@ def blade_columns(system: Any, fam: Family) -> list[int]:
 def _idas_reference(system: Any, fam: Family, tgrid: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     dae = {"x": system.x_sym, "z": system.y_sym, "t": system.t_sym, "ode": system.numeric(system.f_sym),
            "alg": system.numeric(system.g_sym) - system.y_sym}
+    # z0 below is consistent (Newton on g): IDAS's own IC calculation fails on the beam rotor at n = 1006 (IDA_CONV_FAIL)
     F = ca.integrator("el_ref", "idas", dae, 0.0, tgrid, {"reltol": rtol, "abstol": atol, "linear_solver": "csparse",
-                                                         "newton_scheme": "direct", "max_num_steps": 10**8})
+                                                         "newton_scheme": "direct", "max_num_steps": 10**8,
+                                                         "calc_ic": fam.name != "beam"})
     res = F(x0=system.x0, z0=newton_outputs(system, system.t0, system.x0))
     return np.array(res["zf" if fam.outputs else "xf"])[blade_columns(system, fam)].T
 
@@ -381,8 +383,10 @@ def rotor_peers(system: Any, fam: Family, tgrid: np.ndarray, phi_ref: np.ndarray
     return rows
 
 
-def run_rotor(fam: Family, quick: bool, repeats: int, out: Path, peer_sizes: list[int] | None = None) -> dict[str, Any]:
-    """All sizes of a rotor family: set-up and cost per step; the IDAS comparison at ``peer_sizes``."""
+def run_rotor(fam: Family, quick: bool, repeats: int, out: Path, peer_sizes: list[int] | None = None,
+              ladder_sizes: list[int] | None = None) -> dict[str, Any]:
+    """All sizes of a rotor family: set-up and cost per step; the IDAS comparison at ``peer_sizes``,
+    symdae's step ladder against the reference alone at ``ladder_sizes``."""
     sizes = fam.sizes_quick if quick else fam.sizes
     if peer_sizes is None:
         peer_sizes = list(fam.peers_quick if quick else fam.peers)
@@ -396,7 +400,7 @@ def run_rotor(fam: Family, quick: bool, repeats: int, out: Path, peer_sizes: lis
             f"{r['codegen_s']:.2f}, compile {r['compile_s']:.2f}, analysis {r['analysis_s']:.2f} -> {r['split']}, plan "
             f"{r['plan_s']:.2f}), RSS {r['rss_mib']:.0f} MiB (peak {r['peak_rss_mib']:.0f}); per step {r['per_step_s'] * 1e6:.1f} us")
         rows.append(r)
-        if size in peer_sizes:
+        if size in peer_sizes or size in (ladder_sizes or ()):
             phi_ref, ref_info = rotor_reference(s, fam, size, tgrid, out / "cache")
             log(f"  reference {ref_info}")
             sym = []
@@ -409,7 +413,7 @@ def run_rotor(fam: Family, quick: bool, repeats: int, out: Path, peer_sizes: lis
                 sym.append(res)
                 log(f"    symdae heerk4 {res.get('split', fam.split or 'default')} h {h:g}: {fmt(res.get('time_s'))} s "
                     f"(whole call {fmt(res.get('total_s'))} s), rel RMS {fmt(res.get('rel_rms'))}")
-            peers = rotor_peers(s, fam, tgrid, phi_ref, repeats, quick)
+            peers = rotor_peers(s, fam, tgrid, phi_ref, repeats, quick) if size in peer_sizes else []
             reached = [x for x in sym if x.get("rel_rms") is not None and x["rel_rms"] <= 1e-5]
             cmp_row: dict[str, Any] = {fam.size: size, "n": s.n_x, "reference": ref_info, "symdae": sym, "peers": peers,
                                        "largest_step_1e-5": max((x["h"] for x in reached), default=None)}
@@ -477,6 +481,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--peers", "--elastic-peers", dest="peers", type=int, nargs="*",
                     help="rotor families: the sizes with the IDAS comparison (default: elastic 24 125, beam 15 62; none: cost table only)")
     ap.add_argument("--rotor-sizes", type=int, nargs="*", help="rotor families: the sizes measured (default: the family's)")
+    ap.add_argument("--ladders", type=int, nargs="*", default=[],
+                    help="rotor families: sizes with symdae's step ladder against the reference but no IDAS ladders "
+                         "(IDAS's JIT set-up takes 20-40 s per setting at n = 254, more above)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     rc = 0
@@ -490,7 +497,7 @@ def main(argv: list[str] | None = None) -> int:
         os.environ["SYMDAE_GENERATED"] = str(tmp)  # fresh build root: compile times are real compiles
         load_start, t_start = common.load_average(), time.perf_counter()
         try:
-            res = run_rotor(fam, args.quick, 1 if args.quick else args.repeats, args.out, args.peers)
+            res = run_rotor(fam, args.quick, 1 if args.quick else args.repeats, args.out, args.peers, args.ladders)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         cmd = f"python benchmarks/scaling.py --model {name}" + (" --quick" if args.quick else "")
@@ -498,6 +505,8 @@ def main(argv: list[str] | None = None) -> int:
             cmd += " --peers " + " ".join(str(m) for m in args.peers)
         if args.rotor_sizes:
             cmd += " --rotor-sizes " + " ".join(str(m) for m in args.rotor_sizes)
+        if args.ladders:
+            cmd += " --ladders " + " ".join(str(m) for m in args.ladders)
         md = rotor_markdown(fam, res, cmd)
         print("\n" + md)
         args.out.mkdir(parents=True, exist_ok=True)

@@ -702,13 +702,12 @@ void sd_split_changed(sd_integrator* it) {
 }
 
 /* ------------------------------------------------------------------ modal blocks (sd_modal) */
-/* The block's P^-1 transposed (general) or Q with the scaling d (z_k = sum_r T[r*m + k] x_r / d_r). */
-static const double* modal_inverse(const sd_modal* md, int b, const double* Q, const double* W, const double** d) {
-    if (md->general[b]) {
-        *d = 0;
-        return W;
-    }
-    return Q;
+/* z_k += T[r*m + k] v / d_r: one position r of P^-1 v, with T the block's P^-1 transposed (W,
+ * general) or Q (P^-1 = Q^T D^-1; d = 1 for a general block). */
+static inline void modal_add(int m, const double* T, const double* d, int r, double v, double* restrict z) {
+    const double* restrict q = T + (long)r * m;
+    const double vd = v / d[r];
+    for (int k = 0; k < m; ++k) z[k] += q[k] * vd;
 }
 
 /* z = P^-1 x_b, block by block (z indexed by the blocks' offsets in md->idx). */
@@ -719,15 +718,10 @@ static void modal_project(const sd_modal* md, const double* x, double* z) {
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
         const int m = md->size[b];
-        const double* d = md->d + o;
-        const double* T = modal_inverse(md, b, Q, W, &d);
+        const double* T = md->general[b] ? W : Q;
         double* restrict zb = z + o;
         for (int k = 0; k < m; ++k) zb[k] = 0.0;
-        for (int r = 0; r < m; ++r) {
-            const double xr = d ? x[idx[r]] / d[r] : x[idx[r]];
-            const double* restrict q = T + (long)r * m;
-            for (int k = 0; k < m; ++k) zb[k] += q[k] * xr;
-        }
+        for (int r = 0; r < m; ++r) modal_add(m, T, md->d + o, r, x[idx[r]], zb);
         if (md->general[b]) W += (long)m * m;
         idx += m;
         Q += (long)m * m;
@@ -791,17 +785,14 @@ static void modal_derivative(const sd_modal* md, sd_integrator* it, int i) {
     long o = 0;
     for (int b = 0; b < md->nmod; ++b) {
         const int m = md->size[b];
-        const double* d = md->d + o;
-        const double* T = modal_inverse(md, b, Q, W, &d);
+        const double* T = md->general[b] ? W : Q;
         double* restrict zeta = it->zeta + (long)i * it->dims.nmod + o;
         for (int k = 0; k < m; ++k) zeta[k] = 0.0;
         for (int a = 0; a < md->nrow[b]; ++a) {
             const int r = row[a];
             const double nr = it->fx[idx[r]] - modal_SX(m, md->d + o, Q, it->lz + o, r);
             Ni[idx[r]] = nr;
-            const double* restrict q = T + (long)r * m;
-            const double nd = d ? nr / d[r] : nr;
-            for (int k = 0; k < m; ++k) zeta[k] += q[k] * nd;
+            modal_add(m, T, md->d + o, r, nr, zeta);
         }
         if (md->general[b]) W += (long)m * m;
         row += md->nrow[b];

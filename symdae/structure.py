@@ -32,6 +32,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from symdae.errors import FailureInfo, FailureKind, IndexError1, ModelError, SolverError
+from symdae.model.buffered import buffered
 from symdae.model.system import Equations, System
 from symdae.spectra import DENSE_EIG_MAX, largest_eigenvalues
 
@@ -343,7 +344,7 @@ def newton_outputs(
         idx = np.array(block.indices)
         at = fns.y_offset + idx
         if not block.loop:
-            z[at] = np.array(fn(z[reads]), dtype=float).ravel()
+            z[at] = buffered(fn)(z[reads]).ravel()
             _require_finite(system, "output", [system.y_names[i] for i in idx], z[at])
         else:
             _newton_loop(system, fn, z, reads, at, idx, t, tol, max_iter)
@@ -360,15 +361,15 @@ def _newton_loop(system: System, fn: ca.Function, z: np.ndarray, reads: np.ndarr
     names = [system.y_names[i] for i in idx]
     eye = np.eye(len(idx))
     for k in range(max_iter):
-        g_loop, jac_loop = fn(z[reads])
-        r = z[at] - np.array(g_loop, dtype=float).ravel()
+        g_loop, jac_loop = buffered(fn)(z[reads])
+        r = z[at] - g_loop.ravel()
         _require_finite(system, "output", names, r)
         scale = tol * (1.0 + np.abs(z[at]))
         # An ill-conditioned loop (the rotor's cond ~ 4e3) stalls at round-off in dy while
         # the residual is already at one ulp: accept a tiny residual as well, once iterated.
         if k > 0 and np.all(np.abs(r) <= 0.01 * scale):
             return
-        A = eye - np.array(jac_loop, dtype=float)
+        A = eye - jac_loop
         cond = scaled_condition(A)
         if not cond < COND_LIMIT:
             raise IndexError1(_singular_message(system, np.nan_to_num(A), idx, t, cond))
@@ -401,7 +402,7 @@ def loop_conditions(system: System, t: float, x: np.ndarray, y: np.ndarray) -> t
     for block, fn, reads in zip(structure_of(system).blocks, fns.functions, fns.reads, strict=True):
         if block.loop:
             idx = np.array(block.indices)
-            conds.append(judge_loop(system, np.eye(len(idx)) - np.array(fn(z[reads])[1], dtype=float), idx, t))
+            conds.append(judge_loop(system, np.eye(len(idx)) - buffered(fn)(z[reads])[1], idx, t))
     return tuple(conds)
 
 

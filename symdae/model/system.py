@@ -572,12 +572,7 @@ class System:
     @cached_property
     def S_declared(self) -> np.ndarray:
         """Block-diagonal declared stiff part: the submodels' ``S_i`` (zero blocks where none)."""
-        fn = self.equations.S_fn
-        S = np.zeros((self.n_x, self.n_x))
-        rows, cols = fn.sparsity_out(0).get_triplet()
-        if rows:
-            S[rows, cols] = np.asarray(fn(self.p_values).nonzeros(), dtype=float)
-        return S
+        return buffered(self.equations.S_fn)(self.p_values)
 
     def at_default_inputs(self, expr: ca.SX) -> ca.SX:
         """Substitute the parameter values and the inputs' defaults into an expression."""
@@ -619,8 +614,7 @@ class System:
 
     def jacobians(self, t: float, x: np.ndarray, y: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Numeric ``(df/dx, df/dy, dg/dx, dg/dy)`` at a point (``u``: the inputs, default their defaults)."""
-        fx, fy, gx, gy = self.equations.jacobians_fn(t, x, y, self.p_values, self._u(u))
-        return tuple(np.array(m, dtype=float).reshape(m.shape) for m in (fx, fy, gx, gy))  # type: ignore[return-value]
+        return buffered(self.equations.jacobians_fn)(t, x, y, self.p_values, self._u(u))  # type: ignore[return-value]
 
     def sparse_jacobians(self, t: float, x: np.ndarray, y: np.ndarray,
                          u: np.ndarray | None = None) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:

@@ -41,8 +41,16 @@ def dominant_rank(J: np.ndarray) -> int:
     SplitError
         If no such rank exists (use the ``relinearised`` split then).
     """
-    lam = np.linalg.eigvals(J)
-    mod = np.sort(np.abs(lam))[::-1]
+    return _rank_of(_moduli(J))
+
+
+def _moduli(J: np.ndarray) -> np.ndarray:
+    """The eigenvalue moduli of ``J``, largest first."""
+    return np.sort(np.abs(np.linalg.eigvals(J)))[::-1]
+
+
+def _rank_of(mod: np.ndarray) -> int:
+    """:func:`dominant_rank` from the eigenvalue moduli ``mod`` (largest first)."""
     for r in range(1, min(RANK_MAX, len(mod) - 1) + 1):
         pair_cut = abs(mod[r - 1] - mod[r]) <= 1e-10 * mod[r - 1]
         if not pair_cut and mod[r - 1] > 0 and mod[r - 1] >= DOMINANT_GAP * mod[r]:
@@ -176,13 +184,13 @@ def split_dominant(system: System, t: float | None = None, x: np.ndarray | None 
                    rank: int | None = None, **_options: object) -> Split:
     """``S_n``: the rank-r part of ``J(t_n, x_n)`` on its dominant invariant subspace, tracked."""
     J = reduced_jacobian_at(system, t, x)
-    r = dominant_rank(J) if rank is None else _positive_int(rank, "rank")
+    lam = _moduli(J)
+    r = _rank_of(lam) if rank is None else _positive_int(rank, "rank")
     if r > RANK_MAX:
         raise SplitError(f"dominant split: rank {r} is above the largest supported rank {RANK_MAX}; use --split relinearised")
     d = balancing(J)
     V, W = dominant_subspace(J * d[None, :] / d[:, None], r)
     S = track_dominant(J, d, V, W, 0).S
-    lam = np.sort(np.abs(np.linalg.eigvals(J)))[::-1]
     return Split(
         "dominant", S,
         f"the rank-{r} part of J(t_n, x_n) on its dominant invariant subspace (|lambda| = {lam[0]:.4g}, next "

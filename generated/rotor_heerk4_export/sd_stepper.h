@@ -88,14 +88,20 @@ typedef struct {
     int sz_arg, sz_res, sz_iw, sz_w;  /* work sizes of the generated functions */
 } sd_model;
 
+/* u(t) from the caller (an adaptive run of signals that are not tables: symdae/runtime/inputs.py);
+ * piece: the time whose row interval its table signals use (sd_integrator.piece_t), or NAN. */
+typedef void (*sd_input_fn)(double t, double piece, double* u);
+
 /* The external inputs u(t) of a run: n >= 1 rows (t_k, u_k) with non-decreasing t_k,
  * interpolated linearly and held constant outside [t_0, t_{n-1}]; where two rows share a
  * time the later one holds from then on. One row: constant inputs (an FMU's communication
- * step). Every model function is called with u at its time (symdae/runtime/inputs.py). */
+ * step). Or, where fn is set, u(t) = fn(t) and the rows are not read. Every model function
+ * is called with u at its time (symdae/runtime/inputs.py). */
 typedef struct {
     long n;
     const double* t;         /* [n] */
     const double* v;         /* [n * nu] row-major */
+    sd_input_fn fn;          /* NULL: the rows */
 } sd_inputs;
 
 /* A method: its coefficient terms (phi-functions of h S, sd_tableau) and its scalar
@@ -227,6 +233,10 @@ typedef struct {
     long max_steps;          /* attempted steps (accepted and rejected) */
     const double* grid;      /* output times, ascending, last == t_end; NULL: every accepted step */
     long ngrid;
+    const double* stops;     /* times a step must end at (the rows of the input table), ascending; NULL: none.
+                              * Within a step the inputs follow the row interval that holds its middle, so a
+                              * step ending at a jump sees the values before it; after it y is solved again. */
+    long nstops;
     int order;               /* q, the power of h in the estimate */
     sd_controller control;
 } sd_adapt;
@@ -354,6 +364,9 @@ typedef struct sd_integrator {
     double t0;                   /* of sd_reset */
     double blowup, blowup_y;     /* divergence limits of the run */
     long cursor;                 /* row of the last input lookup (any value is safe) */
+    double piece_t;              /* adaptive step: the time that picks the input rows' interval (NAN: the lookup's time) */
+    int u_valid;                 /* sd_inputs.fn: u holds its values at (u_t, u_piece) */
+    double u_t, u_piece;
     int fsal_valid;              /* fsal holds f at (fsal_t, x, y): the next step's stage 0 */
     double fsal_t;
     double h;                    /* the step size of the current coefficient set */
@@ -365,7 +378,7 @@ typedef struct sd_integrator {
     double h_coef;               /* the step size its coefficients are for */
     int started, reject_prev, worst;  /* adaptive run: the controller's state between sd_evolve calls */
     double h_next, err_prev;
-    long next_grid, attempts;
+    long next_grid, next_stop, attempts;
     SD_INTEGRATOR_ARRAYS(SD_ARRAY_FIELD, SD_DIM_NONE)
 } sd_integrator;
 

@@ -75,7 +75,7 @@ class SdSplit(C.Structure):
 class SdInputs(C.Structure):
     """``sd_inputs``: the external inputs' table of a run."""
 
-    _fields_ = [("n", C.c_long), ("t", _P), ("v", _P)]
+    _fields_ = [("n", C.c_long), ("t", _P), ("v", _P), ("fn", _P)]
 
 
 class SdOptions(C.Structure):
@@ -98,7 +98,8 @@ class SdAdapt(C.Structure):
     """``sd_adapt``: the error control of an adaptive run."""
 
     _fields_ = [("rtol", C.c_double), ("atol", _P), ("h0", C.c_double), ("h_max", C.c_double), ("t_end", C.c_double),
-                ("max_steps", C.c_long), ("grid", _P), ("ngrid", C.c_long), ("order", C.c_int), ("control", SdController)]
+                ("max_steps", C.c_long), ("grid", _P), ("ngrid", C.c_long), ("stops", _P), ("nstops", C.c_long),
+                ("order", C.c_int), ("control", SdController)]
 
 
 class SdOutput(C.Structure):
@@ -152,6 +153,8 @@ MIRRORS: dict[str, type[C.Structure]] = {
 
 #: ``progress(done, total)`` callbacks (``sd_output.progress``).
 PROGRESS = C.CFUNCTYPE(None, C.c_long, C.c_long)
+#: ``fn(t, piece, u)`` input callbacks (``sd_inputs.fn``; ``piece`` NaN outside an adaptive step).
+INPUT_FN = C.CFUNCTYPE(None, C.c_double, C.c_double, C.POINTER(C.c_double))
 _TABLE = (C.c_long, [_P])
 
 #: Signatures (result, arguments) of the phi kernel's functions (sd_phi.h).

@@ -36,6 +36,7 @@ from symdae.errors import BindingError, FailureInfo, LimitError, SolverError, fo
 from symdae.methods import Method
 from symdae.runtime import binding
 from symdae.runtime.binding import (
+    INPUT_FN,
     PROGRESS,
     Library,
     SdAdapt,
@@ -50,7 +51,7 @@ from symdae.runtime.binding import (
     SdSplit,
     SdTableau,
 )
-from symdae.runtime.inputs import InputTable
+from symdae.runtime.inputs import InputTable, SignalInputs
 from symdae.runtime.layout import MethodArrays, SplitLayout, method_arrays, split_layout
 from symdae.runtime.limits import MAX_STORED_BYTES, stored_rows
 from symdae.runtime.modal import modal_estimate_bound, modal_states
@@ -128,9 +129,11 @@ class Integrator:
         self.n_entry = method_arrays(method).tableau.n_entry
         self.options = SdOptions()
         self._options_key: tuple | None = None
-        self._inputs_of: InputTable | None = None
+        self._inputs_of: InputTable | SignalInputs | None = None
         self.inputs = SdInputs()
-        self._inputs_keep: tuple[np.ndarray, ...] = ()
+        self._inputs_keep: tuple[object, ...] = ()
+        #: The first error a signal raised in the input callback (re-raised after the run).
+        self.input_errors: list[Exception] = []
         self.p = np.zeros(1)
         #: The loop matrices at the last start that were judged index 1 (the same matrices need no new judgement).
         self._judged = np.zeros(0)
@@ -195,10 +198,16 @@ class Integrator:
         if self.p.size < max(p.size, 1):
             self.p = np.zeros(max(p.size, 1))
         self.p[: p.size] = p
+        self.input_errors.clear()
         if plan.inputs is not self._inputs_of:
-            self._inputs_keep = (_array(plan.inputs.t, float), _array(plan.inputs.v, float))
-            t, v = self._inputs_keep
-            self.inputs = SdInputs(len(plan.inputs.t), _addr(t), _addr(v))
+            if isinstance(plan.inputs, SignalInputs):
+                fn = INPUT_FN(_input_callback(plan.inputs, self.input_errors))
+                self._inputs_keep = (fn,)
+                self.inputs = SdInputs(0, 0, 0, C.cast(fn, C.c_void_p).value)
+            else:
+                self._inputs_keep = (_array(plan.inputs.t, float), _array(plan.inputs.v, float))
+                t, v = self._inputs_keep
+                self.inputs = SdInputs(len(plan.inputs.t), _addr(t), _addr(v), 0)
             self._inputs_of = plan.inputs
         self.library.lib.sd_set_data(self.address, _addr(self.p), C.addressof(self.inputs))
 
@@ -244,8 +253,11 @@ class Integrator:
             raise SolverError(f"split '{plan.split.name}': the phi-functions of h S (h = {h:g}) cannot be formed; "
                               "S is not finite")
 
-    def failure(self, plan: Plan) -> SolverError:
-        """The :class:`~symdae.errors.SolverError` of the failure the integrator reports."""
+    def failure(self, plan: Plan) -> Exception:
+        """The :class:`~symdae.errors.SolverError` of the failure the integrator reports, or the
+        error a signal raised in the input callback (which made the steps fail)."""
+        if self.input_errors:
+            return self.input_errors[0]
         return _solver_error(self.library, plan, self.report.fail)
 
     def coefficient_set(self, layout: SplitLayout) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
@@ -305,6 +317,24 @@ def integrator(library: Library, method: Method, layout: SplitLayout, nslot: int
         yield it
     finally:
         it.lock.release()
+
+
+def _input_callback(inputs: SignalInputs, errors: list[Exception]) -> Callable[[float, float, object], None]:
+    """``sd_inputs.fn`` for ``inputs``: the values at ``t`` (on the row interval of ``piece``
+    unless it is NaN) into ``u``; a signal's error is kept in ``errors`` and NaN given instead,
+    so that the step fails and the run stops (the error is raised after it, :meth:`Integrator.failure`)."""
+    nu = len(inputs.names)
+
+    def fn(t: float, piece: float, u: object) -> None:
+        try:
+            values = inputs.at(t, None if piece != piece else piece) if not errors else np.full(nu, np.nan)
+        except Exception as exc:  # noqa: BLE001  (any error of a user's signal; C cannot carry it)
+            errors.append(exc)
+            values = np.full(nu, np.nan)
+        for k in range(nu):
+            u[k] = values[k]  # type: ignore[index]
+
+    return fn
 
 
 def load_library(path: Path) -> Library:
@@ -410,8 +440,10 @@ def _run_adaptive(it: Integrator, plan: Plan, tol: Tolerance, y0: np.ndarray,
     nx, ny = sys_.n_x, max(sys_.n_y, 1)
     atol = np.ascontiguousarray(tol.atol, dtype=float)
     grid = None if tol.grid is None else np.ascontiguousarray(tol.grid, dtype=float)
+    stops = None if tol.stops is None else np.ascontiguousarray(tol.stops, dtype=float)
     adapt = SdAdapt(tol.rtol, _addr(atol), tol.h0, tol.h_max, plan.t_end, tol.max_steps, _addr(grid),
-                    0 if grid is None else len(grid), tol.order, controller_struct(tol))
+                    0 if grid is None else len(grid), _addr(stops), 0 if stops is None else len(stops), tol.order,
+                    controller_struct(tol))
     est_sum, est_max = np.zeros(nx), np.zeros(nx)
     absmax = np.abs(np.asarray(plan.x0, dtype=float))
     t_out, x_out, y_out = np.empty(CHUNK_ROWS), np.empty((CHUNK_ROWS, nx)), np.empty((CHUNK_ROWS, ny))
@@ -443,6 +475,8 @@ def _run_adaptive(it: Integrator, plan: Plan, tol: Tolerance, y0: np.ndarray,
         if rc != 0:
             raise it.failure(plan)
         break
+    if it.input_errors:
+        raise it.input_errors[0]
     counts = it.report.counts
     return RawResult(np.concatenate(ts), np.concatenate(xs), np.concatenate(ys)[:, : sys_.n_y], counts.newton, counts.jac,
                      counts.f, counts.g, wall, est_sum, est_max, np.concatenate(sts), np.concatenate(shs),

@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from symdae.errors import InputError, ModelError
+from symdae.model.buffered import buffered
 from symdae.model.expr import Location, parse
 from symdae.model.system import System
 
@@ -62,12 +63,17 @@ class InputTable:
     t: np.ndarray
     v: np.ndarray
 
-    def at(self, time: float) -> np.ndarray:
-        """The input values at ``time``: the same lookup as ``input_values`` in sd_stepper.c."""
+    def at(self, time: float, piece: float | None = None) -> np.ndarray:
+        """The input values at ``time``: the same lookup as ``input_values`` in sd_stepper.c.
+
+        ``piece``: the time whose row interval is used (an adaptive step's middle, so that a
+        step ending at a jump sees the values before it); default ``time``.
+        """
         n = len(self.t)
         if n == 1:
             return self.v[0].copy()  # one row: held at every time (without the search)
-        k = min(max(int(np.searchsorted(self.t, time, side="right")) - 1, 0), n - 1)
+        at = time if piece is None else piece
+        k = min(max(int(np.searchsorted(self.t, at, side="right")) - 1, 0), n - 1)
         a = self.v[k]
         if k + 1 >= n or time <= self.t[k]:
             return a.copy()
@@ -87,6 +93,71 @@ class InputTable:
             s = (tq - self.t[k]) / (self.t[k1] - self.t[k])
             out = a + s[:, None] * (self.v[k1] - a)
         out[hold] = a[hold]
+        return out
+
+    def sample_before(self, times: np.ndarray) -> np.ndarray:
+        """The limits from the left at ``times``: at a row's time the first row there (the value
+        before a jump), elsewhere :meth:`sample`."""
+        tq = np.asarray(times, dtype=float).ravel()
+        k = np.minimum(np.searchsorted(self.t, tq, side="left"), len(self.t) - 1)
+        out = self.sample(tq)
+        at_row = self.t[k] == tq
+        out[at_row] = self.v[k[at_row]]
+        return out
+
+
+@dataclass(frozen=True)
+class TableSignal:
+    """A signal given by rows ``(t_k, v_k)``: linear between them, held outside, the later row
+    holding where two share a time (the semantics of :class:`InputTable`).  Called with an
+    array of times like any signal; its rows make an adaptive run's stops."""
+
+    name: str
+    table: InputTable
+
+    def __call__(self, times: np.ndarray) -> np.ndarray:
+        return self.table.sample(times)[:, 0]
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """The times where the signal may have a kink or a jump (none for a constant)."""
+        return np.unique(self.table.t) if len(self.table.t) > 1 else np.zeros(0)
+
+
+@dataclass(frozen=True)
+class SignalInputs:
+    """The inputs of an adaptive run driven by signals that are not all tables: evaluated at
+    each time the stepper asks for (the compiled stepper calls back, ``sd_inputs.fn``).
+
+    Attributes
+    ----------
+    names
+        Input names, in the order of the model's ``u``.
+    signals
+        Per input its signal, or None (held at its default).
+    defaults
+        The inputs' default values.
+    """
+
+    names: tuple[str, ...]
+    signals: tuple[Callable[[np.ndarray], np.ndarray] | None, ...]
+    defaults: np.ndarray
+
+    def at(self, time: float, piece: float | None = None) -> np.ndarray:
+        """The input values at ``time`` (``piece``: as :meth:`InputTable.at`, for the table signals).
+
+        Raises
+        ------
+        InputError
+            If a signal gives a value that is not finite there.
+        """
+        out = self.defaults.copy()
+        for k, sig in enumerate(self.signals):
+            if isinstance(sig, TableSignal):
+                out[k] = sig.table.at(time, piece)[0]
+            elif sig is not None:
+                out[k] = float(np.asarray(sig(np.array([time])), dtype=float).ravel()[0])
+        _check_finite(out, f"input '{self.names[int(np.argmax(~np.isfinite(out)))]}'", np.full(out.shape, time))
         return out
 
 
@@ -129,8 +200,7 @@ def table_signal(name: str, times: Sequence[float], values: Sequence[float], whe
     if bad.size:
         raise InputError(f"{where}: the times of input '{name}' are not non-decreasing: t = {float(t[bad[0]])!r} is "
                          f"followed by t = {float(t[bad[0] + 1])!r}; sort the rows by time")
-    table = InputTable((name,), t, v.reshape(-1, 1))
-    return lambda times_: table.sample(times_)[:, 0]
+    return TableSignal(name, InputTable((name,), t, v.reshape(-1, 1)))
 
 
 def expression_signal(name: str, text: str, system: System, where: str = "--input") -> Callable[[np.ndarray], np.ndarray]:
@@ -146,6 +216,8 @@ def expression_signal(name: str, text: str, system: System, where: str = "--inpu
     fn = ca.Function(f"input_{name}", [t], [expr])
 
     def evaluate(times: np.ndarray) -> np.ndarray:
+        if len(times) == 1:  # an adaptive run asks for one time at a time
+            return buffered(fn)(times[0]).ravel()
         return np.array(fn.map(len(times))(times.reshape(1, -1)), dtype=float).ravel() if len(times) else np.zeros(0)
 
     return evaluate
@@ -231,12 +303,14 @@ def signals(system: System, inputs: Mapping[str, Signal] | None) -> dict[str, Ca
     out = {}
     for name, sig in (inputs or {}).items():
         _known(name, system, "inputs")
-        if callable(sig):
+        if isinstance(sig, TableSignal):
+            out[name] = sig
+        elif callable(sig):
             out[name] = _vectorised(sig, name)
         elif isinstance(sig, tuple) and len(sig) == 2:
             out[name] = table_signal(name, sig[0], sig[1], "inputs")
         elif isinstance(sig, int | float) and not isinstance(sig, bool) and math.isfinite(float(sig)):
-            out[name] = lambda times, v=float(sig): np.full(times.shape, v)
+            out[name] = TableSignal(name, InputTable((name,), np.zeros(1), np.full((1, 1), float(sig))))
         else:
             raise InputError(f"inputs['{name}']: expected a finite number, a callable of t or a (times, values) pair, "
                              f"got {type(sig).__name__}")
@@ -262,6 +336,39 @@ def tabulate(system: System, drive: Mapping[str, Callable[[np.ndarray], np.ndarr
             _check_finite(col, f"input '{name}'", times)
             v[:, k] = col
     return InputTable(system.u_names, times, v)
+
+
+def adaptive_inputs(system: System, drive: Mapping[str, Callable[[np.ndarray], np.ndarray]], t0: float,
+                    t_end: float) -> tuple[InputTable | SignalInputs, np.ndarray | None]:
+    """The inputs of an adaptive run and its stops (the table signals' rows inside ``(t0, t_end)``,
+    where a step must end; None if there are none).
+
+    Where every signal is a table (CSV columns, ``(times, values)`` pairs, constants) the
+    inputs are one :class:`InputTable` over the union of their rows, exact at any time (each
+    signal is linear between its own rows, so between the union's too); where a signal jumps,
+    the merged table has two rows at that time.  Otherwise they are :class:`SignalInputs`,
+    evaluated at every time the stepper needs (a Python call per evaluation).
+    """
+    if not drive:
+        return constant_table(system), None
+    tables = {n: s for n, s in drive.items() if isinstance(s, TableSignal)}
+    knots = np.unique(np.concatenate([s.breakpoints for s in tables.values()] + [np.zeros(0)]))
+    stops = knots[(knots > t0) & (knots < t_end)]
+    if len(tables) < len(drive):
+        sigs = tuple(drive.get(n) for n in system.u_names)
+        return SignalInputs(system.u_names, sigs, system.u_defaults.copy()), stops if stops.size else None
+    times = np.unique(np.concatenate([s.table.t for s in tables.values()]))
+    before, after = np.tile(system.u_defaults, (len(times), 1)), np.tile(system.u_defaults, (len(times), 1))
+    for k, name in enumerate(system.u_names):
+        if name in tables:
+            before[:, k] = tables[name].table.sample_before(times)[:, 0]
+            after[:, k] = tables[name].table.sample(times)[:, 0]
+    jump = np.any(before != after, axis=1)
+    rows = np.repeat(np.arange(len(times)), 1 + jump)
+    first = np.ones(len(rows), dtype=bool)
+    first[1:] = rows[1:] != rows[:-1]
+    v = np.where((first & jump[rows])[:, None], before[rows], after[rows])
+    return InputTable(system.u_names, times[rows], v), stops if stops.size else None
 
 
 def _known(name: str, system: System, where: str, column: bool = False) -> None:

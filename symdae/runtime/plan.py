@@ -33,10 +33,13 @@ Contract of a backend ``run(plan, progress) -> RawResult``:
   and return its sum of magnitudes and its maximum per state;
 * with ``plan.tolerance`` (an adaptive run) choose the steps instead: the controller and the
   step lattice of :mod:`symdae.runtime.controller` (``sd_evolve`` in sd_stepper.h), identical in both backends, storing
-  the output times of the tolerance (or every accepted step) and every accepted step's size.
+  the output times of the tolerance (or every accepted step) and every accepted step's size;
+  a step ends at every stop of the tolerance (an input table's row), within a step the inputs
+  follow the row interval of its middle (``plan.inputs.at(t, piece)``), and at a stop the
+  outputs are solved again and stage 0 of the next step is evaluated anew.
 * evaluate ``f`` and ``g`` with the external inputs ``u = plan.inputs.at(t)`` at each
-  stage time ``t`` (:mod:`symdae.runtime.inputs`; the table holds the values at every
-  stage time of the run, :func:`stage_times`).
+  stage time ``t`` (:mod:`symdae.runtime.inputs`; in a fixed-step run the table holds the
+  values at every stage time of the run, :func:`stage_times`).
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -53,7 +56,7 @@ from symdae.errors import FailureInfo, FailureKind, MethodError, SolverError, op
 from symdae.methods import Coefficients, Method, get_method
 from symdae.model.system import System
 from symdae.runtime.controller import CONTROLLER, Controller
-from symdae.runtime.inputs import InputTable, constant_table, tabulate
+from symdae.runtime.inputs import InputTable, SignalInputs, adaptive_inputs, constant_table, tabulate
 from symdae.runtime.limits import DEFAULT_MAX_STEPS, MAX_STORED_BYTES, check_input_table, check_run_size
 from symdae.splits.types import Split, SplitKind
 from symdae.structure import Structure, loop_conditions, newton_outputs, structure_of
@@ -189,6 +192,9 @@ class Tolerance:
         Limit of the stored output (``inf`` with ``force``; :mod:`symdae.runtime.limits`).
     controller : Controller
         The step-size controller (:mod:`symdae.runtime.controller`).
+    stops : ndarray or None
+        Times inside the run where a step must end (the rows of the input tables,
+        :func:`~symdae.runtime.inputs.adaptive_inputs`); ``None``: none.
     """
 
     rtol: float
@@ -200,6 +206,7 @@ class Tolerance:
     order: int
     max_stored_bytes: float
     controller: Controller = CONTROLLER
+    stops: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -218,7 +225,7 @@ class Plan:
     newton_tol: float
     newton_max_iter: int
     blowup: float
-    inputs: InputTable
+    inputs: InputTable | SignalInputs
     every: int = 1
     h_max_hint: float | None = None
     tolerance: Tolerance | None = None
@@ -439,9 +446,10 @@ def make_plan(system: System, split: Split, options: RunOptions,
     coefficients computed once more for that step.  An adaptive run (``options.rtol``) gets
     its :class:`Tolerance` and the coefficients of its first step.  ``t0``/``x0`` (default:
     the model's) restart a run from another point; the consistent outputs are solved there.
-    ``drive`` maps external inputs to signals (:func:`symdae.runtime.inputs.signals`) for
-    a fixed-step run; they are tabulated at :func:`stage_times`, undriven inputs hold their
-    defaults.
+    ``drive`` maps external inputs to signals (:func:`symdae.runtime.inputs.signals`); undriven
+    inputs hold their defaults.  A fixed-step run tabulates them at :func:`stage_times`; an
+    adaptive run gets them from :func:`~symdae.runtime.inputs.adaptive_inputs` (one exact table
+    where all are tables, else evaluated when needed) and ends a step at every table row.
     """
     m, h, until = options.method, options.step, options.until
     t_start, x_start, n_full, h_last = check_request(system, options)
@@ -450,13 +458,13 @@ def make_plan(system: System, split: Split, options: RunOptions,
     S = split.constant_S
     if not m.exponential and np.any(S != 0):
         raise MethodError(f"{m.name} is a classical method: pass hS = 0 and put S x into fbar")
-    if drive and options.adaptive:
-        raise MethodError(f"driven external inputs need a fixed step: the stage times of an adaptive run ({option('rtol')}) "
-                          f"are not known in advance, so the signals cannot be tabulated at them; give {option('step')} instead")
-    inputs = constant_table(system)
+    inputs: InputTable | SignalInputs = constant_table(system)
     tolerance = None
     if options.adaptive:
-        tolerance = _tolerance(system, S, options, t_start, x_start, newton_outputs(system, t_start, x_start))
+        inputs, stops = adaptive_inputs(system, drive or {}, t_start, float(until))
+        at_start = system.with_inputs(inputs.at(t_start)) if system.n_u else system
+        tolerance = replace(_tolerance(at_start, S, options, t_start, x_start, newton_outputs(at_start, t_start, x_start)),
+                            stops=stops)
         segments = (Segment(tolerance.h0, 0, m, S),)
         t_end = float(until)
     else:

@@ -206,7 +206,10 @@ class _Stepper:
         self.c = np.array(plan.method.c)
         self.s = plan.method.stage_count
         self.f = BufferedFunction(plan.system.driven.f)
-        self.u = plan.inputs.at
+        #: The time whose input rows a step's stages use (an adaptive step's middle; None: each stage's own).
+        self.piece: float | None = None
+        self.u = lambda t: plan.inputs.at(t, self.piece)
+        self.outputs.u = self.u
         self.N = np.empty((self.s + 1, plan.system.n_x))
         self.fsal: tuple[float, np.ndarray] | None = None
 
@@ -330,8 +333,13 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
     next_grid, attempts, accepted, rejected = 0, 0, 0, 0
     span = abs(plan.t_end - plan.t0)
     start = time.perf_counter()
+    stops = tol.stops if tol.stops is not None else np.zeros(0)
+    next_stop = 0
     while t < plan.t_end:
-        target = tol.grid[next_grid] if tol.grid is not None else plan.t_end
+        while next_stop < len(stops) and stops[next_stop] <= t:
+            next_stop += 1
+        stop = stops[next_stop] if next_stop < len(stops) else math.inf
+        target = min(tol.grid[next_grid] if tol.grid is not None else plan.t_end, stop)
         h = min(h_prop, tol.h_max)
         hits = h >= target - t
         if hits:
@@ -347,9 +355,11 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
             raise solver_error(plan, info)
         stepper.split.set_step(h)
         t_next = target if hits else t + h
+        stepper.piece = t + 0.5 * (t_next - t)
         try:
             x_new, y_new, est, f_next = stepper.step(t, t_next, h, x, y, accepted + 1, True)
         except SolverError as exc:
+            stepper.piece = None
             if exc.info is None or exc.info.kind not in (FailureKind.NEWTON, FailureKind.DIVERGENCE, FailureKind.NONFINITE):
                 raise
             # Not converged, blown up or out of the equations' domain in a trial step: retry with a quarter of the step.
@@ -357,6 +367,7 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
             rejected += 1
             h_prop, reject_prev = ctl.failed(tol.h0, h), True
             continue
+        stepper.piece = None
         assert est is not None
         sc = tol.atol + tol.rtol * np.maximum(np.abs(x), np.abs(x_new))
         e2 = np.nan_to_num((est / sc) ** 2, nan=np.inf)
@@ -367,12 +378,15 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
             reject_prev = False
             t, x, y = t_next, x_new, y_new
             stepper.fsal = (t_next, f_next)
+            if hits and t == stop:  # the inputs may jump here: the outputs with the values from here on
+                y = stepper.outputs.solve(t, x, y, accepted + 1)
+                stepper.fsal = None
             np.add(est_sum, np.abs(est), out=est_sum)
             np.maximum(est_max, np.abs(est), out=est_max)
             accepted += 1
             step_t.append(t)
             step_h.append(h)
-            if tol.grid is None or hits:
+            if tol.grid is None or (hits and t == tol.grid[next_grid]):
                 ts.append(t)
                 xs.append(x)
                 ys.append(y)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from symdae.cli import main
-from symdae.errors import InputError, MethodError
+from symdae.errors import InputError
 from symdae.model.loader import load
 from symdae.runtime import compiled, reference
 from symdae.codegen.build import build_library
@@ -97,10 +97,12 @@ def test_api_errors(msd):
         simulate(msd, method="herk4", step=0.25, until=1.0, inputs={"F": lambda t: np.where(t == 0.5, np.nan, 0.0)})
 
 
-def test_adaptive_runs_refuse_driven_inputs(msd):
-    with pytest.raises(MethodError, match="driven external inputs need a fixed step"):
-        simulate(msd, method="heerk4", until=1.0, rtol=1e-6, inputs={"F": 1.0})
-    assert simulate(msd, method="heerk4", until=1.0, rtol=1e-6).t[-1] == 1.0  # undriven: the defaults
+def test_adaptive_runs_take_driven_inputs(msd):
+    """(tests/runtime/test_adaptive_inputs.py checks their accuracy.)"""
+    driven = simulate(msd, method="heerk4", until=1.0, rtol=1e-6, inputs={"F": 1.0})
+    free = simulate(msd, method="heerk4", until=1.0, rtol=1e-6)  # undriven: the defaults
+    assert driven.t[-1] == free.t[-1] == 1.0
+    assert abs(driven["mass.x"][-1] - free["mass.x"][-1]) > 1e-2
 
 
 def test_cli_input_options(tmp_path, capsys):

@@ -115,19 +115,31 @@ static void lu_solve_t(int n, const double* a, const int* piv, const double* rs,
 }
 
 /* ------------------------------------------------------------------ model calls */
-/* The inputs at time t (sd_inputs: linear between rows, held outside), into it->u. The
- * cursor makes the lookup O(1) for the nearby times of consecutive stages. */
+/* The inputs at time t (sd_inputs: linear between rows, held outside; or the caller's fn),
+ * into it->u. The row interval is the one holding it->piece_t if set (an adaptive step), else
+ * t. The cursor makes the lookup O(1) for the nearby times of consecutive stages. */
 static const double* input_values(sd_integrator* it, double t) {
     const int nu = it->model->nu;
     const sd_inputs* in = it->inputs;
+    if (in && in->fn) {  /* one call per time: the stages evaluate f and g there */
+        const double pc = it->piece_t;
+        if (!(it->u_valid && it->u_t == t && (isnan(pc) ? isnan(it->u_piece) : it->u_piece == pc))) {
+            in->fn(t, pc, it->u);
+            it->u_valid = 1;
+            it->u_t = t;
+            it->u_piece = pc;
+        }
+        return it->u;
+    }
     if (!in || in->n < 1) {
         for (int q = 0; q < nu; ++q) it->u[q] = 0.0;
         return it->u;
     }
     const long n = in->n;
+    const double at = isnan(it->piece_t) ? t : it->piece_t;
     long k = (it->cursor >= 0 && it->cursor < n) ? it->cursor : 0;
-    while (k > 0 && in->t[k] > t) --k;
-    while (k + 1 < n && in->t[k + 1] <= t) ++k;
+    while (k > 0 && in->t[k] > at) --k;
+    while (k + 1 < n && in->t[k + 1] <= at) ++k;
     it->cursor = k;
     const double* a = in->v + k * nu;
     if (k + 1 >= n || t <= in->t[k]) {
@@ -1280,6 +1292,7 @@ int sd_integrator_init(sd_integrator* it, long bytes, const sd_model* m, const s
     it->split = split;
     it->dims = d;
     it->bytes = need;
+    it->piece_t = NAN;
     char* at = (char*)it + SD_ALIGNED((long)sizeof(sd_integrator));
     SD_INTEGRATOR_ARRAYS(SD_ARRAY_PLACE, SD_DIM_RUN_IT)
     memset(it->x, 0, sizeof(double) * d.nx);
@@ -1296,6 +1309,7 @@ void sd_set_options(sd_integrator* it, const sd_options* opt) { it->opt = *opt; 
 void sd_set_data(sd_integrator* it, const double* p, const sd_inputs* inputs) {
     it->p = p;
     it->inputs = inputs;
+    it->u_valid = 0;
 }
 
 int sd_reset(sd_integrator* it, double t0, const double* x0, const double* y_guess) {
@@ -1303,6 +1317,8 @@ int sd_reset(sd_integrator* it, double t0, const double* x0, const double* y_gue
     memset(&it->report, 0, sizeof it->report);
     it->t = it->t0 = t0;
     it->cursor = 0;
+    it->piece_t = NAN;
+    it->u_valid = 0;
     it->fsal_valid = 0;
     it->started = 0;
     memcpy(it->x, x0, sizeof(double) * nx);
@@ -1422,6 +1438,7 @@ static void start_adaptive(sd_integrator* it, const sd_adapt* a) {
     it->reject_prev = 0;
     it->worst = 0;
     it->next_grid = 0;
+    it->next_stop = 0;
     it->attempts = 0;
     it->fsal_valid = 0;
     it->since = 0;
@@ -1429,10 +1446,17 @@ static void start_adaptive(sd_integrator* it, const sd_adapt* a) {
     it->report.stats.h_max = 0.0;
 }
 
-/* The next step's size towards the next output time (*target; *hits: the step ends there). */
-static double choose_step(const sd_integrator* it, const sd_adapt* a, double* target, int* hits) {
+/* The next stop after t (the next input row's time within the run), or INFINITY. */
+static double next_stop(sd_integrator* it, const sd_adapt* a) {
+    while (it->next_stop < a->nstops && a->stops[it->next_stop] <= it->t) it->next_stop++;
+    return it->next_stop < a->nstops ? a->stops[it->next_stop] : INFINITY;
+}
+
+/* The next step's size towards the next output time or stop, whichever comes first (*target;
+ * *hits: the step ends there). */
+static double choose_step(sd_integrator* it, const sd_adapt* a, double* target, int* hits) {
     const double t = it->t;
-    *target = a->grid ? a->grid[it->next_grid] : a->t_end;
+    *target = fmin(a->grid ? a->grid[it->next_grid] : a->t_end, next_stop(it, a));
     double h = fmin(it->h_next, a->h_max);
     *hits = 0;
     if (h >= *target - t) { h = *target - t; *hits = 1; }
@@ -1454,8 +1478,11 @@ static int attempt(sd_integrator* it, double t_next) {
     const int nx = it->model->nx, ny1 = it->model->ny ? it->model->ny : 1;
     memcpy(it->xt, it->x, sizeof(double) * nx);
     memcpy(it->yt, it->y, sizeof(double) * ny1);
-    return step_core(it, it->t, t_next, it->xt, it->yt, STEP_ESTIMATE | STEP_MATERIALISE | STEP_EST_PER_STATE,
-                     it->report.stats.accepted + 1);
+    it->piece_t = it->t + 0.5 * (t_next - it->t);
+    const int rc = step_core(it, it->t, t_next, it->xt, it->yt, STEP_ESTIMATE | STEP_MATERIALISE | STEP_EST_PER_STATE,
+                             it->report.stats.accepted + 1);
+    it->piece_t = NAN;
+    return rc;
 }
 
 /* Not converged, blown up or out of the equations' domain in a trial step: retry with fail_factor h. */
@@ -1491,24 +1518,34 @@ static void adapt_pi(sd_integrator* it, const sd_adapt* a, double h, double err,
     it->reject_prev = 0;
 }
 
-/* The trial step becomes the state: FSAL value, estimate, statistics, stored rows. */
-static void complete_step(sd_integrator* it, const sd_adapt* a, sd_output* out, double h, double t_next, int hits) {
+/* The trial step becomes the state: FSAL value, estimate, statistics, stored rows. At a stop
+ * (an input row) y is solved again with the inputs from there on, and stage 0 of the next
+ * step is evaluated anew (the inputs may jump there). */
+static int complete_step(sd_integrator* it, const sd_adapt* a, sd_output* out, double h, double t_next, int hits) {
     const int nx = it->model->nx, ny1 = it->model->ny ? it->model->ny : 1;
     sd_stats* stats = &it->report.stats;
     it->t = t_next;
     memcpy(it->x, it->xt, sizeof(double) * nx);
     memcpy(it->y, it->yt, sizeof(double) * ny1);
     keep_fsal(it, t_next);
+    if (hits && it->next_stop < a->nstops && a->stops[it->next_stop] == t_next) {
+        it->fsal_valid = 0;
+        const int rc = solve_outputs(it, t_next, it->x, it->y, 0, stats->accepted + 1);
+        if (rc) return rc;
+    }
     accumulate(it, out);
     stats->accepted++;
     if (h < stats->h_min) stats->h_min = h;
     if (h > stats->h_max) stats->h_max = h;
     out->step_t[out->steps] = t_next;
     out->step_h[out->steps++] = h;
-    if (!a->grid || hits) {
+    if (!a->grid) {
         store(it, out, t_next);
-        if (a->grid && hits) it->next_grid++;
+    } else if (hits && t_next == a->grid[it->next_grid]) {
+        store(it, out, t_next);
+        it->next_grid++;
     }
+    return SD_OK;
 }
 
 int sd_evolve(sd_integrator* it, const sd_adapt* a, sd_output* out) {
@@ -1538,7 +1575,7 @@ int sd_evolve(sd_integrator* it, const sd_adapt* a, sd_output* out) {
             continue;
         }
         adapt_pi(it, a, h, err, hits);
-        complete_step(it, a, out, h, t_next, hits);
+        if ((rc = complete_step(it, a, out, h, t_next, hits))) return rc;
         if (out->progress && span > 0.0) {
             const long done = (long)(1000.0 * fabs(it->t - it->t0) / span);
             if (done != last_report) { out->progress(done, 1000); last_report = done; }
@@ -1570,6 +1607,7 @@ long sd_constants(const sd_constant** table) {
 long sd_fields(const sd_field** table) {
     static const sd_field fields[] = {
         SD_SIZE_OF(sd_inputs), SD_FIELD_OF(sd_inputs, n), SD_FIELD_OF(sd_inputs, t), SD_FIELD_OF(sd_inputs, v),
+        SD_FIELD_OF(sd_inputs, fn),
         SD_SIZE_OF(sd_method), SD_FIELD_OF(sd_method, tab), SD_FIELD_OF(sd_method, c), SD_FIELD_OF(sd_method, az),
         SD_FIELD_OF(sd_method, bz), SD_FIELD_OF(sd_method, dz),
         SD_SIZE_OF(sd_modal), SD_FIELD_OF(sd_modal, nmod), SD_FIELD_OF(sd_modal, size), SD_FIELD_OF(sd_modal, idx),
@@ -1591,7 +1629,8 @@ long sd_fields(const sd_field** table) {
         SD_FIELD_OF(sd_controller, lattice),
         SD_SIZE_OF(sd_adapt), SD_FIELD_OF(sd_adapt, rtol), SD_FIELD_OF(sd_adapt, atol), SD_FIELD_OF(sd_adapt, h0),
         SD_FIELD_OF(sd_adapt, h_max), SD_FIELD_OF(sd_adapt, t_end), SD_FIELD_OF(sd_adapt, max_steps),
-        SD_FIELD_OF(sd_adapt, grid), SD_FIELD_OF(sd_adapt, ngrid), SD_FIELD_OF(sd_adapt, order),
+        SD_FIELD_OF(sd_adapt, grid), SD_FIELD_OF(sd_adapt, ngrid), SD_FIELD_OF(sd_adapt, stops),
+        SD_FIELD_OF(sd_adapt, nstops), SD_FIELD_OF(sd_adapt, order),
         SD_FIELD_OF(sd_adapt, control),
         SD_SIZE_OF(sd_output), SD_FIELD_OF(sd_output, cap), SD_FIELD_OF(sd_output, t), SD_FIELD_OF(sd_output, x),
         SD_FIELD_OF(sd_output, y), SD_FIELD_OF(sd_output, z), SD_FIELD_OF(sd_output, rows), SD_FIELD_OF(sd_output, cap_steps),

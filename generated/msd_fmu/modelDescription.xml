@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="msd"
-  guid="{f67c4582-5f9a-4ada-bf0a-e33e562f0bc7}"
+  guid="{2f60a841-a23e-401d-ac96-97900bdd392e}"
   description="mass-spring-damper m x'' + c x' + k x = F(t) with the force F as an external input"
   generationTool="symdae 0.1.0 (CasADi 3.8.2): hochost4, h = 0.01, split declared"
   variableNamingConvention="flat"

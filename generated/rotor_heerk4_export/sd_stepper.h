@@ -237,6 +237,12 @@ typedef struct {
                               * Within a step the inputs follow the row interval that holds its middle, so a
                               * step ending at a jump sees the values before it; after it y is solved again. */
     long nstops;
+    int dense;               /* 1: the rows at grid times inside a step by cubic Hermite interpolation of x between
+                              * its ends (x and f = x' there), y solved there; the steps end only at stops and
+                              * t_end. A step with a grid time inside must also meet the tolerance with the
+                              * interpolation's error (estimated from the change of the cubic's third derivative
+                              * since the last step); where it does not, or is not predicted to, the step ends
+                              * at the next grid time instead. 0: every grid time ends a step */
     int order;               /* q, the power of h in the estimate */
     sd_controller control;
 } sd_adapt;
@@ -316,6 +322,8 @@ typedef struct {
     /* one step: x_n, the stage value, f there, the stages N_j (and the FSAL stage), the estimate */            \
     ENTRY(double, xn, D(nx)) ENTRY(double, Xi, D(nx)) ENTRY(double, fx, D(nx)) ENTRY(double, N, (D(ns) + 1) * D(nx)) \
     ENTRY(double, est, D(nx)) ENTRY(double, fr, D(nrows) + 1) ENTRY(double, fsal, D(nx)) ENTRY(double, fnext, D(nx)) \
+    /* dense output: the third derivative of the trial step's cubic and of the last accepted one's */        \
+    ENTRY(double, p3, D(nx)) ENTRY(double, p3_prev, D(nx))                                                     \
     ENTRY(double, proj, (D(ns) + 2) * SD_RANK_MAX)                                                             \
     /* modal coordinates of x_n, x_{n+1} and the stage; B z; P^-1 N_j */                                     \
     ENTRY(double, z, D(nmod)) ENTRY(double, znew, D(nmod)) ENTRY(double, zs, D(nmod)) ENTRY(double, lz, D(nmod)) \
@@ -379,6 +387,11 @@ typedef struct sd_integrator {
     int started, reject_prev, worst;  /* adaptive run: the controller's state between sd_evolve calls */
     double h_next, err_prev;
     long next_grid, next_stop, attempts;
+    int p3_valid;                /* dense output: p3_prev holds the last accepted step's (of size h_prev) */
+    double h_prev;
+    int eint_valid, land;        /* eint: the interpolation error of the last step that could estimate it (of size
+                                  * h_eint); land: the next step ends at the next grid time */
+    double eint, h_eint;
     SD_INTEGRATOR_ARRAYS(SD_ARRAY_FIELD, SD_DIM_NONE)
 } sd_integrator;
 

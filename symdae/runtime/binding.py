@@ -99,7 +99,7 @@ class SdAdapt(C.Structure):
 
     _fields_ = [("rtol", C.c_double), ("atol", _P), ("h0", C.c_double), ("h_max", C.c_double), ("t_end", C.c_double),
                 ("max_steps", C.c_long), ("grid", _P), ("ngrid", C.c_long), ("stops", _P), ("nstops", C.c_long),
-                ("order", C.c_int), ("control", SdController)]
+                ("dense", C.c_int), ("order", C.c_int), ("control", SdController)]
 
 
 class SdOutput(C.Structure):

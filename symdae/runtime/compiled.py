@@ -53,15 +53,13 @@ from symdae.runtime.binding import (
 )
 from symdae.runtime.inputs import InputTable, SignalInputs
 from symdae.runtime.layout import MethodArrays, SplitLayout, method_arrays, split_layout
-from symdae.runtime.limits import MAX_STORED_BYTES, stored_rows
+from symdae.runtime.limits import CHUNK_ROWS, MAX_STORED_BYTES, stored_rows
 from symdae.runtime.modal import modal_estimate_bound, modal_states
 from symdae.runtime.plan import BLOWUP_FACTOR, Plan, RawResult, Tolerance, solver_error
 from symdae.structure import INIT_NEWTON_MAX_ITER, INIT_NEWTON_TOL, judge_loop, newton_outputs
 
 log = logging.getLogger(__name__)
 
-#: Rows per ``sd_evolve`` call (the buffers are reused; the run continues where it stopped).
-CHUNK_ROWS = 4096
 #: The memory the coefficient sets of an adaptive run may take (at most ``SD_NSLOT_MAX`` sets).
 CACHE_BYTES = 256 * 2**20
 #: Integrators kept for reuse (each holds its model's work arrays).
@@ -441,9 +439,13 @@ def _run_adaptive(it: Integrator, plan: Plan, tol: Tolerance, y0: np.ndarray,
     atol = np.ascontiguousarray(tol.atol, dtype=float)
     grid = None if tol.grid is None else np.ascontiguousarray(tol.grid, dtype=float)
     stops = None if tol.stops is None else np.ascontiguousarray(tol.stops, dtype=float)
+    # Dense output needs the whole f at a step's ends; a sparse modal run evaluates only its coupled rows.
+    dense = grid is not None and not (it.modal is not None and it.modal.sparse)
+    if grid is not None and not dense:
+        log.info("no dense output with the sparse modal blocks of this split: every output time ends a step")
     adapt = SdAdapt(tol.rtol, _addr(atol), tol.h0, tol.h_max, plan.t_end, tol.max_steps, _addr(grid),
-                    0 if grid is None else len(grid), _addr(stops), 0 if stops is None else len(stops), tol.order,
-                    controller_struct(tol))
+                    0 if grid is None else len(grid), _addr(stops), 0 if stops is None else len(stops), int(dense),
+                    tol.order, controller_struct(tol))
     est_sum, est_max = np.zeros(nx), np.zeros(nx)
     absmax = np.abs(np.asarray(plan.x0, dtype=float))
     t_out, x_out, y_out = np.empty(CHUNK_ROWS), np.empty((CHUNK_ROWS, nx)), np.empty((CHUNK_ROWS, ny))

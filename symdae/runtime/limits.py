@@ -77,3 +77,9 @@ def check_input_table(n_rows: int, n_u: int, force: bool = False) -> None:
         raise LimitError(f"the table of driven inputs at the stage times needs {format_bytes(size)} ({n_rows:.3g} times x "
                          f"{n_u + 1} columns), above the limit of {format_bytes(MAX_STORED_BYTES)}: use a larger "
                          f"{option('step')} or an earlier {option('until')}, {force_hint()}")
+
+
+#: Rows and accepted steps one ``sd_evolve`` call stores before it returns ``SD_MORE`` (the
+#: compiled backend's chunk; with dense output it also bounds the grid times one step may span,
+#: which the reference backend follows so that both take the same steps).
+CHUNK_ROWS = 4096

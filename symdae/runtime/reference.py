@@ -43,6 +43,7 @@ from symdae.structure import equilibrate, jacobian_from_partials
 from symdae.errors import FailureInfo, FailureKind, SolverError, SplitError, SymdaeError
 from symdae.methods import Coefficients
 from symdae.runtime.blas import single_threaded
+from symdae.runtime.limits import CHUNK_ROWS
 from symdae.model.buffered import BufferedFunction
 from symdae.runtime.plan import Plan, RawResult, check_start, solver_error
 
@@ -334,13 +335,28 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
     span = abs(plan.t_end - plan.t0)
     start = time.perf_counter()
     stops = tol.stops if tol.stops is not None else np.zeros(0)
-    next_stop = 0
+    grid, dense = tol.grid, tol.grid is not None
+    next_stop, chunk_rows, chunk_steps = 0, 0, 0
+    p3_prev: tuple[float, np.ndarray] | None = None  # dense output: (h, p3) of the last accepted step
+    eint: tuple[float, float] | None = None  # (h, interpolation error) of the last step that could estimate it
+    land = False  # the next step ends at the next grid time
     while t < plan.t_end:
+        if chunk_rows >= CHUNK_ROWS or chunk_steps >= CHUNK_ROWS:  # where sd_evolve returns SD_MORE
+            chunk_rows = chunk_steps = 0
         while next_stop < len(stops) and stops[next_stop] <= t:
             next_stop += 1
         stop = stops[next_stop] if next_stop < len(stops) else math.inf
-        target = min(tol.grid[next_grid] if tol.grid is not None else plan.t_end, stop)
         h = min(h_prop, tol.h_max)
+        end = plan.t_end
+        if dense:
+            if next_grid + (CHUNK_ROWS - chunk_rows) < len(grid):
+                end = grid[next_grid + (CHUNK_ROWS - chunk_rows) - 1]  # the last grid time whose row fits the chunk
+            # Past the next grid time only where the interpolation is predicted to meet the tolerance (error ~ h^4);
+            # else it is the target (within two steps of it: two even steps, not a sliver).
+            r = h / eint[0] if eint is not None else 0.0
+            if t + 2.0 * h > grid[next_grid] and (land or eint is None or eint[1] * r * r * r * r > 1.0):
+                end = min(end, grid[next_grid])
+        target = min(end, stop)
         hits = h >= target - t
         if hits:
             h = target - t
@@ -357,6 +373,9 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
         t_next = target if hits else t + h
         stepper.piece = t + 0.5 * (t_next - t)
         try:
+            if dense and (stepper.fsal is None or stepper.fsal[0] != t):  # f at the start, for the interpolation
+                count.f += 1
+                stepper.fsal = (t, stepper._finite(stepper.f(t, x, y, stepper.u(t)).ravel(), t, accepted + 1))
             x_new, y_new, est, f_next = stepper.step(t, t_next, h, x, y, accepted + 1, True)
         except SolverError as exc:
             stepper.piece = None
@@ -373,24 +392,47 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
         e2 = np.nan_to_num((est / sc) ** 2, nan=np.inf)
         err = math.sqrt(float(np.sum(e2)) / sys_.n_x)
         worst = int(np.argmax(e2))
+        if dense and err <= 1.0:
+            assert stepper.fsal is not None
+            p3 = (12.0 * (x - x_new) / h + 6.0 * (stepper.fsal[1] + f_next)) / (h * h)
+            e_int = _dense_error(p3, p3_prev, h, sc)
+            if next_grid < len(grid) and grid[next_grid] < t_next and not e_int <= 1.0:
+                rejected += 1  # the interpolation would miss the tolerance: end at the grid time
+                land = True
+                continue
+            if not math.isnan(e_int):
+                eint = (h, e_int)
         if err <= 1.0:
             h_prop, err_prev = ctl.accepted(tol.h0, h, err, err_prev, q, reject_prev, hits, h_prop)
             reject_prev = False
+            if dense:
+                assert stepper.fsal is not None
+                while next_grid < len(grid) and grid[next_grid] < t_next:
+                    xd, yd = _hermite(t, h, x, stepper.fsal[1], x_new, f_next, y, y_new, grid[next_grid])
+                    ts.append(grid[next_grid])
+                    xs.append(xd)
+                    ys.append(stepper.outputs.solve(grid[next_grid], xd, yd, accepted + 1))
+                    next_grid += 1
+                    chunk_rows += 1
+                p3_prev, land = (h, p3), False
             t, x, y = t_next, x_new, y_new
             stepper.fsal = (t_next, f_next)
             if hits and t == stop:  # the inputs may jump here: the outputs with the values from here on
                 y = stepper.outputs.solve(t, x, y, accepted + 1)
                 stepper.fsal = None
+                p3_prev = eint = None  # the derivatives may jump here
             np.add(est_sum, np.abs(est), out=est_sum)
             np.maximum(est_max, np.abs(est), out=est_max)
             accepted += 1
+            chunk_steps += 1
             step_t.append(t)
             step_h.append(h)
-            if tol.grid is None or (hits and t == tol.grid[next_grid]):
+            if grid is None or (next_grid < len(grid) and t == grid[next_grid]):
                 ts.append(t)
                 xs.append(x)
                 ys.append(y)
-                if tol.grid is not None:
+                chunk_rows += 1
+                if grid is not None:
                     next_grid += 1
             if progress is not None and span > 0:
                 progress(int(1000 * abs(t - plan.t0) / span), 1000)
@@ -400,6 +442,27 @@ def _run_adaptive(plan: Plan, progress: Progress | None) -> RawResult:
     wall = time.perf_counter() - start
     return RawResult(np.array(ts), np.array(xs), np.array(ys).reshape(len(ts), sys_.n_y), count.newton, count.jac, count.f,
                      count.g, wall, est_sum, est_max, np.array(step_t), np.array(step_h), rejected)
+
+
+def _dense_error(p3: np.ndarray, p3_prev: tuple[float, np.ndarray] | None, h: float, sc: np.ndarray) -> float:
+    """``dense_error`` of sd_stepper.c: the weighted RMS norm of ``max|x| h^4 / 384``, ``x``
+    from the change of the cubic's third derivative ``p3`` since the last accepted step (NaN without one)."""
+    if p3_prev is None:
+        return math.nan
+    w = h * h * h * h / 384.0 / (0.5 * (h + p3_prev[0]))
+    e2 = np.nan_to_num((w * np.abs(p3 - p3_prev[1]) / sc) ** 2, nan=np.inf)
+    return math.sqrt(float(np.sum(e2)) / len(p3))
+
+
+def _hermite(t: float, h: float, x0: np.ndarray, f0: np.ndarray, x1: np.ndarray, f1: np.ndarray, y0: np.ndarray,
+             y1: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dense output at ``tau`` inside the step ``(t, t + h)`` (``dense_rows`` in sd_stepper.c, the
+    same operations): ``x`` by cubic Hermite interpolation of ``(x0, f0)`` and ``(x1, f1)``, and the
+    guess for ``y`` on the straight line between ``y0`` and ``y1``."""
+    th = (tau - t) / h
+    u = 1.0 - th
+    h00, h10, h01, h11 = (1.0 + 2.0 * th) * u * u, th * u * u * h, th * th * (3.0 - 2.0 * th), -th * th * u * h
+    return h00 * x0 + h10 * f0 + h01 * x1 + h11 * f1, y0 + th * (y1 - y0)
 
 
 def _check_divergence(plan: Plan, v: np.ndarray, names: tuple[str, ...], limit: float, step: int, t: float) -> None:

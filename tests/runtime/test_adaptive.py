@@ -103,8 +103,8 @@ def test_output_grid_is_hit_exactly() -> None:
     assert sol.t.shape == want.shape and sol.t[-1] == 1.05
     np.testing.assert_allclose(sol.t, want, rtol=0, atol=1e-15)
     assert set(np.round(sol.t[1:-1] / 0.1, 9)) <= set(np.arange(1, 11).astype(float))
-    # The steps end on the grid: every grid time is the end of an accepted step.
-    assert np.all(np.isin(sol.t[1:], sol.step_t))
+    # Dense output: the grid does not end the steps (tests/runtime/test_dense_output.py); the run's end does.
+    assert sol.step_t[-1] == 1.05
 
 
 def test_every_accepted_step_is_stored_without_a_grid() -> None:

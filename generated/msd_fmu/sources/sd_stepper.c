@@ -1201,15 +1201,15 @@ static void accumulate(const sd_integrator* it, sd_output* out) {
     }
 }
 
-static void store(const sd_integrator* it, sd_output* out, double t) {
+static void store(const sd_integrator* it, sd_output* out, double t, const double* x, const double* y) {
     const int nx = it->model->nx, ny = it->model->ny;
     const long row = out->rows++;
     out->t[row] = t;
-    memcpy(out->x + row * nx, it->x, sizeof(double) * nx);
-    if (ny) memcpy(out->y + row * ny, it->y, sizeof(double) * ny);
+    memcpy(out->x + row * nx, x, sizeof(double) * nx);
+    if (ny) memcpy(out->y + row * ny, y, sizeof(double) * ny);
     if (out->x_absmax)
         for (int k = 0; k < nx; ++k) {
-            const double a = fabs(it->x[k]);
+            const double a = fabs(x[k]);
             if (a > out->x_absmax[k]) out->x_absmax[k] = a;
         }
 }
@@ -1401,7 +1401,7 @@ int sd_steps(sd_integrator* it, double t0, double h, long nsteps, long every, sd
         }
         if (stored && out) {
             if (z_out) memcpy(z_out + out->rows * nz, it->z, sizeof(double) * nz);
-            store(it, out, t_next);
+            store(it, out, t_next, it->x, it->y);
         }
         if (out && out->progress && (n + 1) % report == 0) out->progress(n + 1, nsteps);
     }
@@ -1439,6 +1439,7 @@ static void start_adaptive(sd_integrator* it, const sd_adapt* a) {
     it->worst = 0;
     it->next_grid = 0;
     it->next_stop = 0;
+    it->p3_valid = it->eint_valid = it->land = 0;
     it->attempts = 0;
     it->fsal_valid = 0;
     it->since = 0;
@@ -1452,12 +1453,24 @@ static double next_stop(sd_integrator* it, const sd_adapt* a) {
     return it->next_stop < a->nstops ? a->stops[it->next_stop] : INFINITY;
 }
 
-/* The next step's size towards the next output time or stop, whichever comes first (*target;
- * *hits: the step ends there). */
-static double choose_step(sd_integrator* it, const sd_adapt* a, double* target, int* hits) {
+/* The next step's size towards the next output time (with dense output: t_end, or the last grid
+ * time whose row still fits into out) or stop, whichever comes first (*target; *hits: the step
+ * ends there). */
+static double choose_step(sd_integrator* it, const sd_adapt* a, const sd_output* out, double* target, int* hits) {
     const double t = it->t;
-    *target = fmin(a->grid ? a->grid[it->next_grid] : a->t_end, next_stop(it, a));
     double h = fmin(it->h_next, a->h_max);
+    double end = a->t_end;
+    if (a->grid && !a->dense) end = a->grid[it->next_grid];
+    if (a->grid && a->dense) {
+        if (it->next_grid + (out->cap - out->rows) < a->ngrid) end = a->grid[it->next_grid + (out->cap - out->rows) - 1];
+        /* Past the next grid time only where the interpolation is predicted to meet the tolerance
+         * (its error grows as h^4): else it is the target, as without dense output (within two
+         * steps of it: two even steps, not a sliver, to it). */
+        const double g = a->grid[it->next_grid];
+        const double r = it->eint_valid ? h / it->h_eint : 0.0;
+        if (t + 2.0 * h > g && (it->land || !it->eint_valid || it->eint * r * r * r * r > 1.0)) end = fmin(end, g);
+    }
+    *target = fmin(end, next_stop(it, a));
     *hits = 0;
     if (h >= *target - t) { h = *target - t; *hits = 1; }
     else if (2.0 * h > *target - t) h = 0.5 * (*target - t);  /* two even steps, not a sliver, to the target */
@@ -1473,9 +1486,18 @@ static int check_attempt(sd_integrator* it, const sd_adapt* a, double h, double 
     return SD_OK;
 }
 
-/* A trial step of h from the state into (xt, yt), with the estimate per state. */
-static int attempt(sd_integrator* it, double t_next) {
+/* A trial step of h from the state into (xt, yt), with the estimate per state. Dense output
+ * needs f at the step's start: evaluated here if no FSAL value holds it (stage 0 then reuses it). */
+static int attempt(sd_integrator* it, const sd_adapt* a, double t_next) {
     const int nx = it->model->nx, ny1 = it->model->ny ? it->model->ny : 1;
+    if (a->dense && a->grid && !(it->fsal_valid && it->fsal_t == it->t)) {
+        evaluate_f(it, it->t, it->x, it->y, it->fsal);
+        it->report.counts.f++;
+        const int rc = nonfinite_f(it, it->fsal, it->report.stats.accepted + 1, it->t);
+        if (rc) return rc;
+        it->fsal_t = it->t;
+        it->fsal_valid = 1;
+    }
     memcpy(it->xt, it->x, sizeof(double) * nx);
     memcpy(it->yt, it->y, sizeof(double) * ny1);
     it->piece_t = it->t + 0.5 * (t_next - it->t);
@@ -1518,18 +1540,67 @@ static void adapt_pi(sd_integrator* it, const sd_adapt* a, double h, double err,
     it->reject_prev = 0;
 }
 
+/* Dense output: the weighted RMS norm (as error_norm) of the cubic Hermite interpolation's error
+ * on the trial step of h, max |x| h^4 / 384 with x estimated by the change of the cubic's
+ * third derivative p3 = (12 (x_n - x_{n+1}) / h + 6 (f_n + f_{n+1})) / h^2 since the last accepted
+ * step; NAN without a previous step (the first, or the first after a stop). */
+static double dense_error(sd_integrator* it, const sd_adapt* a, double h) {
+    const int nx = it->model->nx;
+    for (int k = 0; k < nx; ++k)
+        it->p3[k] = (12.0 * (it->x[k] - it->xt[k]) / h + 6.0 * (it->fsal[k] + it->fnext[k])) / (h * h);
+    if (!it->p3_valid) return NAN;
+    const double w = h * h * h * h / 384.0 / (0.5 * (h + it->h_prev));
+    double sum = 0.0;
+    for (int k = 0; k < nx; ++k) {
+        const double sc = a->atol[k] + a->rtol * fmax(fabs(it->x[k]), fabs(it->xt[k]));
+        const double e = w * fabs(it->p3[k] - it->p3_prev[k]) / sc;
+        sum += isfinite(e) ? e * e : INFINITY;
+    }
+    return sqrt(sum / nx);
+}
+
+/* Dense output: the rows at the grid times strictly inside the step (it->t, t_next) of h, by
+ * cubic Hermite interpolation of x between (x, f) at its start (it->x, it->fsal) and its end
+ * (it->xt, it->fnext), with y solved there from the straight line between the ends' y. */
+static int dense_rows(sd_integrator* it, const sd_adapt* a, sd_output* out, double h, double t_next) {
+    const int nx = it->model->nx, ny = it->model->ny;
+    while (it->next_grid < a->ngrid && a->grid[it->next_grid] < t_next) {
+        const double tau = a->grid[it->next_grid];
+        const double th = (tau - it->t) / h, u = 1.0 - th;
+        const double h00 = (1.0 + 2.0 * th) * u * u, h10 = th * u * u * h, h01 = th * th * (3.0 - 2.0 * th),
+                     h11 = -th * th * u * h;
+        for (int k = 0; k < nx; ++k)
+            it->Xi[k] = h00 * it->x[k] + h10 * it->fsal[k] + h01 * it->xt[k] + h11 * it->fnext[k];
+        for (int k = 0; k < ny; ++k) it->Y[k] = it->y[k] + th * (it->yt[k] - it->y[k]);
+        const int rc = solve_outputs(it, tau, it->Xi, it->Y, 0, it->report.stats.accepted + 1);
+        if (rc) return rc;
+        store(it, out, tau, it->Xi, it->Y);
+        it->next_grid++;
+    }
+    return SD_OK;
+}
+
 /* The trial step becomes the state: FSAL value, estimate, statistics, stored rows. At a stop
  * (an input row) y is solved again with the inputs from there on, and stage 0 of the next
  * step is evaluated anew (the inputs may jump there). */
 static int complete_step(sd_integrator* it, const sd_adapt* a, sd_output* out, double h, double t_next, int hits) {
     const int nx = it->model->nx, ny1 = it->model->ny ? it->model->ny : 1;
     sd_stats* stats = &it->report.stats;
+    if (a->grid && a->dense) {
+        const int rc = dense_rows(it, a, out, h, t_next);
+        if (rc) return rc;
+        memcpy(it->p3_prev, it->p3, sizeof(double) * nx);
+        it->p3_valid = 1;
+        it->h_prev = h;
+        it->land = 0;
+    }
     it->t = t_next;
     memcpy(it->x, it->xt, sizeof(double) * nx);
     memcpy(it->y, it->yt, sizeof(double) * ny1);
     keep_fsal(it, t_next);
     if (hits && it->next_stop < a->nstops && a->stops[it->next_stop] == t_next) {
         it->fsal_valid = 0;
+        it->p3_valid = it->eint_valid = 0;  /* the derivatives may jump here */
         const int rc = solve_outputs(it, t_next, it->x, it->y, 0, stats->accepted + 1);
         if (rc) return rc;
     }
@@ -1540,9 +1611,9 @@ static int complete_step(sd_integrator* it, const sd_adapt* a, sd_output* out, d
     out->step_t[out->steps] = t_next;
     out->step_h[out->steps++] = h;
     if (!a->grid) {
-        store(it, out, t_next);
-    } else if (hits && t_next == a->grid[it->next_grid]) {
-        store(it, out, t_next);
+        store(it, out, t_next, it->x, it->y);
+    } else if (it->next_grid < a->ngrid && t_next == a->grid[it->next_grid]) {
+        store(it, out, t_next, it->x, it->y);
         it->next_grid++;
     }
     return SD_OK;
@@ -1558,12 +1629,12 @@ int sd_evolve(sd_integrator* it, const sd_adapt* a, sd_output* out) {
         if (out->rows >= out->cap || out->steps >= out->cap_steps) return SD_MORE;
         double target;
         int hits;
-        const double h = choose_step(it, a, &target, &hits);
+        const double h = choose_step(it, a, out, &target, &hits);
         int rc = check_attempt(it, a, h, span);
         if (rc) return rc;
         if ((rc = sd_coefficients(it, h))) return rc;
         const double t_next = hits ? target : it->t + h;
-        rc = attempt(it, t_next);
+        rc = attempt(it, a, t_next);
         if (rc == SD_FAIL_NEWTON || rc == SD_FAIL_DIVERGED || rc == SD_FAIL_NONFINITE) {
             step_failed(it, a, h);
             continue;
@@ -1573,6 +1644,19 @@ int sd_evolve(sd_integrator* it, const sd_adapt* a, sd_output* out) {
         if (!(err <= 1.0)) {
             reject_step(it, a, h, err);
             continue;
+        }
+        if (a->dense && a->grid) {
+            const double eint = dense_error(it, a, h);
+            if (it->next_grid < a->ngrid && a->grid[it->next_grid] < t_next && !(eint <= 1.0)) {
+                it->report.stats.rejected++;  /* the interpolation would miss the tolerance: end at the grid time */
+                it->land = 1;
+                continue;
+            }
+            if (!isnan(eint)) {
+                it->eint = eint;
+                it->h_eint = h;
+                it->eint_valid = 1;
+            }
         }
         adapt_pi(it, a, h, err, hits);
         if ((rc = complete_step(it, a, out, h, t_next, hits))) return rc;
@@ -1630,7 +1714,7 @@ long sd_fields(const sd_field** table) {
         SD_SIZE_OF(sd_adapt), SD_FIELD_OF(sd_adapt, rtol), SD_FIELD_OF(sd_adapt, atol), SD_FIELD_OF(sd_adapt, h0),
         SD_FIELD_OF(sd_adapt, h_max), SD_FIELD_OF(sd_adapt, t_end), SD_FIELD_OF(sd_adapt, max_steps),
         SD_FIELD_OF(sd_adapt, grid), SD_FIELD_OF(sd_adapt, ngrid), SD_FIELD_OF(sd_adapt, stops),
-        SD_FIELD_OF(sd_adapt, nstops), SD_FIELD_OF(sd_adapt, order),
+        SD_FIELD_OF(sd_adapt, nstops), SD_FIELD_OF(sd_adapt, dense), SD_FIELD_OF(sd_adapt, order),
         SD_FIELD_OF(sd_adapt, control),
         SD_SIZE_OF(sd_output), SD_FIELD_OF(sd_output, cap), SD_FIELD_OF(sd_output, t), SD_FIELD_OF(sd_output, x),
         SD_FIELD_OF(sd_output, y), SD_FIELD_OF(sd_output, z), SD_FIELD_OF(sd_output, rows), SD_FIELD_OF(sd_output, cap_steps),

@@ -50,7 +50,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import cases
 import common
+import references
 from common import log
 
 from symdae.errors import SymdaeError
@@ -67,6 +69,10 @@ OVERHEAD_H, OVERHEAD_KS, OVERHEAD_GOAL = 1e-3, 3e4, 10.0
 ESTIMATE_RTOLS = (1e-3, 1e-6, 1e-9)
 PROPORTIONALITY_RTOLS = (1e-3, 1e-5, 1e-7, 1e-9)
 PROPORTIONALITY_GOAL = 10.0
+#: (d) (``--table``, issue 24): tolerances, splits (None: the default), the band of achieved / rtol and the slope.
+TABLE_RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+TABLE_SPLITS = (None, "declared", "full", "dominant", "relinearised")
+TABLE_BAND, TABLE_SLOPE = (0.1, 10.0), 0.8
 HEAT_N, HEAT_T, HEAT_DT = 50, 10.0, 0.1
 TANKS_T = 10.0
 
@@ -193,13 +199,19 @@ def overhead(repeats: int) -> list[dict[str, Any]]:
                "walls_with_s": walls["with"], "walls_without_s": walls["without"],
                "overhead_pct": 100.0 * (med["with"] - med["without"]) / med["without"],
                "f_with": a.stats.f_evaluations, "f_without": b.stats.f_evaluations,
-               "f_differ_by_one": a.stats.f_evaluations - b.stats.f_evaluations == 1,
+               # the estimate's own stages per step (heerk4: one) and the last FSAL stage
+               "f_extra_expected": 1 + (with_est.stage_count - with_est.solution_stages) * a.stats.steps,
+               "f_extra_as_expected": a.stats.f_evaluations - b.stats.f_evaluations
+               == 1 + (with_est.stage_count - with_est.solution_stages) * a.stats.steps,
                "bit_identical": bool(np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y) and np.array_equal(a.t, b.t)),
+               # heerk4's estimate needs phi_4: the coefficients round differently (docs/methods-and-error-control.md)
+               "max_rel_difference": float(np.max(np.abs(a.x - b.x)) / np.max(np.abs(b.x))),
                "estimate_without": dict(b.stats.error_estimate)}
         row["goal_met"] = row["overhead_pct"] <= OVERHEAD_GOAL
         out.append(row)
         log(f"  (a) {name} {row['split']}: with {med['with'] * 1e3:.2f} ms, without {med['without'] * 1e3:.2f} ms, "
-            f"overhead {row['overhead_pct']:.1f} %, f {row['f_with']} vs {row['f_without']}, bit-identical {row['bit_identical']}")
+            f"overhead {row['overhead_pct']:.1f} %, f {row['f_with']} vs {row['f_without']}, bit-identical {row['bit_identical']}, "
+            f"max rel difference {row['max_rel_difference']:.2g}")
     return out
 
 
@@ -256,25 +268,104 @@ def proportionality(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+# ----------------------------------------------------------------------------- (d)
+def case_problem(name: str) -> Problem:
+    """A problem of benchmarks/cases.py with its cached reference (references.py): the achieved
+    error is the rel RMS (thesis convention) over its compared states on the reference grid."""
+    case = cases.PROBLEMS[name]
+    system = load(case.model, **case.parameters)
+    ref = references.reference(case, system)
+    names = case.compare or ref.names
+    cols = tuple(system.x_names.index(n) for n in names)
+    x_ref = ref.columns(tuple(names))
+
+    def exact(sol: Any) -> tuple[np.ndarray, np.ndarray]:
+        return np.arange(len(sol.t)), x_ref[common.on_grid(sol.t, ref.t)]
+
+    def achieved(sol: Any) -> float:
+        return common.errors_on_reference(ref.t, x_ref, sol.t, sol.x[:, list(cols)]).thesis
+
+    return Problem(case.name, system, case.until, case.dt, 1e-3, (), cols, exact, achieved, "rel RMS (thesis)",
+                   f"benchmarks/data/cases ({ref.info.get('solver', case.method)})")
+
+
+def tolerance_table(problems: list[Problem], max_steps: int, method: Any = "heerk4") -> list[dict[str, Any]]:
+    """(d), issue 24: heerk4 with every split the analysis may choose, achieved error / rtol over
+    TABLE_RTOLS, and the slope of log(error) against log(rtol)."""
+    out = []
+    for p in problems:
+        for split in TABLE_SPLITS:
+            runs = []
+            for rtol in TABLE_RTOLS:
+                start = time.perf_counter()
+                try:
+                    sol = simulate(p.system, method=method, rtol=rtol, atol=p.atol_ratio * rtol, until=p.until,
+                                   output_step=p.dt_out, split=split, max_steps=max_steps)
+                except SymdaeError as exc:
+                    runs.append({"rtol": rtol, "status": f"{type(exc).__name__}: {str(exc).splitlines()[0][:140]}"})
+                    continue
+                err = p.achieved(sol)
+                runs.append({"rtol": rtol, "status": "ok", "achieved": err, "ratio": err / rtol, "steps": sol.stats.steps,
+                             "rejected": sol.stats.rejected_steps, "split": str(sol.split), "wall_s": time.perf_counter() - start})
+            ok = [r for r in runs if r["status"] == "ok" and r["achieved"] > 0]
+            slope = (float(np.polyfit(np.log([r["rtol"] for r in ok]), np.log([r["achieved"] for r in ok]), 1)[0])
+                     if len(ok) >= 2 else None)
+            within = len(ok) == len(TABLE_RTOLS) and all(TABLE_BAND[0] <= r["ratio"] <= TABLE_BAND[1] for r in ok)
+            out.append({"problem": p.name, "split": split or "default", "runs": runs, "slope": slope,
+                        "within_band": within, "slope_met": slope is not None and slope >= TABLE_SLOPE})
+            log(f"[table] {p.name} {split or 'default'}: slope {common.fmt(slope)}, "
+                + " ".join(common.fmt(r.get("ratio")) if r["status"] == "ok" else "x" for r in runs))
+    return out
+
+
+def table_markdown(rows: list[dict[str, Any]]) -> str:
+    return common.markdown_table(
+        ["problem", "split", *[f"{x:g}" for x in TABLE_RTOLS], "slope", f"all in [{TABLE_BAND[0]:g}, {TABLE_BAND[1]:g}]",
+         f"slope >= {TABLE_SLOPE:g}"],
+        [[r["problem"], r["split"], *[x["ratio"] if x["status"] == "ok" else "failed" for x in r["runs"]], r["slope"],
+          "met" if r["within_band"] else "missed", "met" if r["slope_met"] else "missed"] for r in rows])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke run: 3 repeats in (a), rotor Ks = 3e4 and the water tanks only in (b)/(c)")
     ap.add_argument("--repeats", type=int, default=9, help="(a): repeats of each run (>= 7 for the issue's measurement)")
     ap.add_argument("--out", type=Path, default=common.OUT)
+    ap.add_argument("--table", action="store_true",
+                    help="(d) only, issue 24: achieved error / rtol for rtol 1e-3 .. 1e-10, every split, the rotor at five Ks, "
+                         "the heat rod, the water tanks, Robertson, Pollution and OREGO")
+    ap.add_argument("--max-steps", type=int, default=500_000, help="(d): attempted steps per run")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     mach = common.machine()
     log(f"machine: {common.machine_line(mach)}")
     t_start = time.perf_counter()
+    if args.table:
+        problems = [*(rotor_problem(ks) for ks in cases.KS_LEVELS), heat_problem(), tanks_problem(), robertson_problem(),
+                    case_problem("pollution"), case_problem("orego")]
+        rows = tolerance_table(problems, args.max_steps)
+        text = "\n".join([
+            "# Tolerance proportionality (issue 24): achieved error / rtol, heerk4, every split\n",
+            f"Machine: {common.machine_line(mach)}; load average at the end {common.fmt(common.load_average()[0])}\n",
+            "Command: `python benchmarks/error_control.py" + " ".join(["", *(argv if argv is not None else sys.argv[1:])]) + "`\n",
+            "Achieved error: " + "; ".join(f"{p.name}: {p.achieved_name}" for p in problems) + ". atol = 1e-3 rtol "
+            "(Robertson 1e-6 rtol). 'failed': the run stopped (refused split, step size, max steps).\n",
+            table_markdown(rows), ""])
+        print("\n" + text)
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "tolerance_table.md").write_text(text)
+        common.write_json(args.out / "tolerance_table.json", {"machine": mach, "rows": rows, "wall_s": time.perf_counter() - t_start})
+        return 0
     over = overhead(3 if args.quick else args.repeats)
     problems = [rotor_problem(3e4), tanks_problem()] if args.quick else [rotor_problem(3e4), rotor_problem(3e6), heat_problem(), tanks_problem(), robertson_problem()]
     rows = quality(problems)
     prop = proportionality(rows)
     load_end = common.load_average()
     t_over = common.markdown_table(
-        ["method", "split", "with estimate [ms]", "without [ms]", "overhead [%]", f"<= {OVERHEAD_GOAL:g} %", "f with / without", "bit-identical"],
+        ["method", "split", "with estimate [ms]", "without [ms]", "overhead [%]", f"<= {OVERHEAD_GOAL:g} %", "f with / without",
+         "bit-identical", "max rel difference"],
         [[r["method"], r["split"], r["wall_with_s"] * 1e3, r["wall_without_s"] * 1e3, r["overhead_pct"], "met" if r["goal_met"] else "missed",
-          f"{r['f_with']} / {r['f_without']}", r["bit_identical"]] for r in over])
+          f"{r['f_with']} / {r['f_without']}", r["bit_identical"], r["max_rel_difference"]] for r in over])
     t_est = common.markdown_table(
         ["problem", "method", "split", "setting", "true error", "estimate", "estimate / true", "achieved (c)", "estimate / achieved", "steps", "rejected"],
         [[r["problem"], r["method"], r["split"], r["setting"], r.get("true_error"), r.get("estimate"), r.get("ratio"), r.get("achieved"),

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="msd"
-  guid="{2f60a841-a23e-401d-ac96-97900bdd392e}"
+  guid="{a556dc3b-e2b7-4b50-a78b-1e2e1b3ffc31}"
   description="mass-spring-damper m x'' + c x' + k x = F(t) with the force F as an external input"
   generationTool="symdae 0.1.0 (CasADi 3.8.2): hochost4, h = 0.01, split declared"
   variableNamingConvention="flat"

@@ -969,7 +969,7 @@ static void combine_stage(sd_integrator* it, int i, double* out) {
 /* The step's end: x_{n+1} = E_end x_n + h sum_j B_j N_j (modal blocks: every state with `materialise`). */
 static void combine_end(sd_integrator* it, int materialise, double* out) {
     const int ns = (int)it->dims.ns;
-    const combination cb = {SD_TAB_E(ns, ns), SD_TAB_B(ns, 0), ns, it->method->bz, it->znew,
+    const combination cb = {SD_TAB_E(ns, ns), SD_TAB_B(ns, 0), it->method->nsol, it->method->bz, it->znew,
                             materialise ? MODAL_ALL : MODAL_READ};
     combine(it, &cb, out);
 }
@@ -1136,7 +1136,8 @@ static int step_core(sd_integrator* it, double t, double t_next, double* x, doub
     memcpy(it->Y, y, sizeof(double) * ny1);
     if (md && !(flags & STEP_Z_KNOWN)) modal_project(md, x, it->z);
     if (s->kind == SD_SPLIT_DOMINANT) project(it, it->xn, it->proj + (long)(ns + 1) * SD_RANK_MAX);
-    for (int i = 0; i < ns; ++i) {
+    const int nrun = (flags & STEP_ESTIMATE) ? ns : it->method->nsol;  /* the estimate's own stages only with it */
+    for (int i = 0; i < nrun; ++i) {
         const double ti = t + cnode[i] * h;
         const double* zcur = it->z;
         if (i == 0 && cnode[0] == 0.0) {
@@ -1693,7 +1694,7 @@ long sd_fields(const sd_field** table) {
         SD_SIZE_OF(sd_inputs), SD_FIELD_OF(sd_inputs, n), SD_FIELD_OF(sd_inputs, t), SD_FIELD_OF(sd_inputs, v),
         SD_FIELD_OF(sd_inputs, fn),
         SD_SIZE_OF(sd_method), SD_FIELD_OF(sd_method, tab), SD_FIELD_OF(sd_method, c), SD_FIELD_OF(sd_method, az),
-        SD_FIELD_OF(sd_method, bz), SD_FIELD_OF(sd_method, dz),
+        SD_FIELD_OF(sd_method, bz), SD_FIELD_OF(sd_method, dz), SD_FIELD_OF(sd_method, nsol),
         SD_SIZE_OF(sd_modal), SD_FIELD_OF(sd_modal, nmod), SD_FIELD_OF(sd_modal, size), SD_FIELD_OF(sd_modal, idx),
         SD_FIELD_OF(sd_modal, Q), SD_FIELD_OF(sd_modal, lam), SD_FIELD_OF(sd_modal, d), SD_FIELD_OF(sd_modal, npair),
         SD_FIELD_OF(sd_modal, pair), SD_FIELD_OF(sd_modal, general), SD_FIELD_OF(sd_modal, W), SD_FIELD_OF(sd_modal, nread),

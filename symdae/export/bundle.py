@@ -474,7 +474,7 @@ def baked_source(plan: Plan, lay: BlockLayout, comment: Mapping[str, str], tab: 
     })
     method = _initialisers(SdMethod, {
         "tab": "&sd_the_tableau", "c": "sd_c", "az": "sd_az", "bz": "sd_bz",
-        "dz": "0 /* sd_sim (fixed steps) does not estimate the error */",
+        "dz": "0 /* sd_sim (fixed steps) does not estimate the error */", "nsol": str(plan.method.solution_stages),
     })
     tr = plan.split.tracking
     tracked = {"scale": None, "V0": None, "W0": None} if tr is None else {"scale": tr.scale, "V0": tr.V0, "W0": tr.W0}

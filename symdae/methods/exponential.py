@@ -175,13 +175,16 @@ HOCHOST4: Method = Method(
     aliases=("heerk4", "eerk4", "hochost"),
     order=4,
     exponential=True,
-    c=(0.0, 0.5, 0.5, 1.0, 0.5),
+    c=(0.0, 0.5, 0.5, 1.0, 0.5, 0.75),
     a=(
         (),
         (phi(1, 0.5, 0.5),),
         (lincomb((0.5, phi(1, 0.5)), (-1.0, phi(2, 0.5))), phi(2, 0.5)),
         (lincomb((1.0, phi(1)), (-2.0, phi(2))), phi(2), phi(2)),
         (lincomb((0.5, phi(1, 0.5)), (-2.0, _A52), (-1.0, _A54)), _A52, _A52, _A54),
+        # The estimate's stage (b_6 = 0): quadratic in time through stages 1, 5 and 4 (c = 0, 1/2, 1).
+        (lincomb((0.75, phi(1, 0.75)), (-1.6875, phi(2, 0.75)), (1.6875, phi(3, 0.75))), (), (),
+         lincomb((-0.5625, phi(2, 0.75)), (1.6875, phi(3, 0.75))), lincomb((2.25, phi(2, 0.75)), (-3.375, phi(3, 0.75)))),
     ),
     b=(
         lincomb((1.0, phi(1)), (-3.0, phi(2)), (4.0, phi(3))),
@@ -189,6 +192,7 @@ HOCHOST4: Method = Method(
         (),
         lincomb((-1.0, phi(2)), (4.0, phi(3))),
         lincomb((4.0, phi(2)), (-8.0, phi(3))),
+        (),
     ),
     source=(
         "Hochbruck-Ostermann 5-stage order 4, [HO05b] / [HO10] p. 229, thesis EERK4 "
@@ -196,13 +200,17 @@ HOCHOST4: Method = Method(
         "conditions 1-5, 8, 9 of Table 2.3.10 hold, 6 and 7 in the weakened form psi_4(0) = 0, "
         "sum_i b_i(0) psi_3,i(hS) = 0 of [HO05b]"
     ),
+    # The exponential quadrature on c = 0, 1/2, 3/4 and the FSAL stage (c = 1) that is exact for
+    # cubics in time: the estimate sees the time dependence of N (forcing, inputs), which the
+    # method's own weights integrate exactly only to quadratics for S != 0 (issue 24).
     embedded=(
-        lincomb((1.0, phi(1)), (-3.0, phi(2)), (4.0, phi(3))),
+        lincomb((1.0, phi(1)), (-13.0 / 3.0, phi(2)), (12.0, phi(3)), (-16.0, phi(4))),
         (),
         (),
         (),
-        lincomb((4.0, phi(2)), (-8.0, phi(3))),
-        lincomb((-1.0, phi(2)), (4.0, phi(3))),
+        lincomb((12.0, phi(2)), (-56.0, phi(3)), (96.0, phi(4))),
+        lincomb((-32.0 / 3.0, phi(2)), (64.0, phi(3)), (-128.0, phi(4))),
+        lincomb((3.0, phi(2)), (-20.0, phi(3)), (48.0, phi(4))),
     ),
     embedded_order=3,
 )

@@ -223,6 +223,12 @@ class Method:
         return len(self.c)
 
     @cached_property
+    def solution_stages(self) -> int:
+        """The stages the solution needs: up to the last with a weight ``b_i``; the later ones
+        (``b_i = 0``) serve only the embedded solution and run only where the error is estimated."""
+        return 1 + max((i for i, b in enumerate(self.b) if b), default=self.stage_count - 1)
+
+    @cached_property
     def phi_order(self) -> int:
         """Largest phi-function index used by any coefficient."""
         return max((t.k for entry in self._entries() for t in entry), default=1)

@@ -49,7 +49,7 @@ class SdTableau(C.Structure):
 class SdMethod(C.Structure):
     """``sd_method``: the terms, the stage nodes and the scalar coefficients at ``S = 0``."""
 
-    _fields_ = [("tab", _P), ("c", _P), ("az", _P), ("bz", _P), ("dz", _P)]
+    _fields_ = [("tab", _P), ("c", _P), ("az", _P), ("bz", _P), ("dz", _P), ("nsol", C.c_int)]
 
 
 class SdModal(C.Structure):

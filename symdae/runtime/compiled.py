@@ -142,7 +142,8 @@ class Integrator:
                                             (tab.ic, np.int32), (ma.c, float), (ma.az, float), (ma.bz, float), (ma.dz, float))]
         c, start, w, k, ic, nodes, az, bz, dz = keep
         self.tableau = SdTableau(tab.ns, len(tab.c), tab.pmax, tab.nerr, _addr(c), _addr(start), _addr(w), _addr(k), _addr(ic))
-        self.method = SdMethod(C.addressof(self.tableau), _addr(nodes), _addr(az), _addr(bz), _addr(dz) if ma.dz.size else 0)
+        self.method = SdMethod(C.addressof(self.tableau), _addr(nodes), _addr(az), _addr(bz), _addr(dz) if ma.dz.size else 0,
+                               ma.solution_stages)
         return keep
 
     def _split_arrays(self, layout: SplitLayout) -> None:

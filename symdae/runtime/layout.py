@@ -28,14 +28,16 @@ from symdae.splits.types import Split, SplitKind
 
 @dataclass(frozen=True)
 class MethodArrays:
-    """The fields of ``sd_method``: the packed terms, the nodes ``c`` and the scalar
-    coefficients ``az`` (``ns x ns``), ``bz``, ``dz`` (``ns + 1``, empty without an embedded solution)."""
+    """The fields of ``sd_method``: the packed terms, the nodes ``c``, the scalar
+    coefficients ``az`` (``ns x ns``), ``bz``, ``dz`` (``ns + 1``, empty without an embedded
+    solution) and the stages the solution needs (:attr:`Method.solution_stages`)."""
 
     tableau: TableauData
     c: np.ndarray
     az: np.ndarray
     bz: np.ndarray
     dz: np.ndarray
+    solution_stages: int
 
 
 @lru_cache(maxsize=64)
@@ -43,7 +45,7 @@ def method_arrays(method: Method) -> MethodArrays:
     """:class:`MethodArrays` of a method (cached): the zero-S group's coefficients are those at ``hS = 0``."""
     ns = method.stage_count
     az, bz, dz = zero_group_coefficients(ns, method.scalar_coefficients(0.0))
-    return MethodArrays(pack_method(method), np.asarray(method.c, dtype=float), az, bz, dz)
+    return MethodArrays(pack_method(method), np.asarray(method.c, dtype=float), az, bz, dz, method.solution_stages)
 
 
 @dataclass(frozen=True)

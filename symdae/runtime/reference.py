@@ -222,7 +222,8 @@ class _Stepper:
         sp.before_step(tn, x, y, n)
         cf, S = sp.cf, sp.S
         Y = y
-        for i in range(s):
+        nsol = self.plan.method.solution_stages
+        for i in range(s if estimate else nsol):  # the stages after nsol serve only the estimate
             ti = tn + c[i] * h
             if i == 0 and c[0] == 0.0:
                 Xi = x
@@ -237,7 +238,7 @@ class _Stepper:
             self.count.f += 1
             N[i] = self._finite(self.f(ti, Xi, Y, self.u(ti)).ravel(), ti, n) - S @ Xi
         x_new = cf.E_end @ x
-        for i in range(s):
+        for i in range(nsol):
             x_new = x_new + h * (cf.B[i] @ N[i])
         _check_divergence(self.plan, x_new, sys_.x_names, self.plan.blowup, n, tn + h)
         y_new = self.outputs.solve(tn + h, x_new, Y, n)

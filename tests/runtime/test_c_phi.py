@@ -187,8 +187,8 @@ def test_dense_highest_order_and_zero(kernel: PhiKernel) -> None:
 
 @pytest.mark.parametrize("n", (1, 2, 3, 6, 14))
 def test_table_of_scalings(kernel: PhiKernel, n: int) -> None:
-    """Every c of the registry's tableaux (0, 1/2, 1) and others, incl. a duplicate and c < 0."""
-    cs = np.array([1.0, 0.5, 0.0, 1 / 3, 2 / 3, 0.25, 0.5, 2.0**-12, -0.5])
+    """Every c of the registry's tableaux (0, 1/2, 3/4, 1) and others, incl. a duplicate and c < 0."""
+    cs = np.array([1.0, 0.5, 0.0, 0.75, 1 / 3, 2 / 3, 0.25, 0.5, 2.0**-12, -0.5])
     rng = np.random.default_rng(n)
     for kind in ("random", "oscillatory", "non-normal") if n > 1 else ("random",):
         for norm in (1e-6, 0.7, 40.0, 1e3):
@@ -201,8 +201,8 @@ def test_table_of_scalings(kernel: PhiKernel, n: int) -> None:
 def test_registry_scalings_are_covered() -> None:
     """The c values the tableaux use, so the table test above is about them."""
     used = {c for m in EXPONENTIAL_METHODS for c in m.distinct_c}
-    assert used <= {0.0, 0.5, 1.0}
-    assert max(m.phi_order for m in EXPONENTIAL_METHODS) == 3 < P
+    assert used <= {0.0, 0.5, 0.75, 1.0}
+    assert max(m.phi_order for m in EXPONENTIAL_METHODS) == 4 <= P
 
 
 def test_theta_table_is_the_truncation_bound(kernel: PhiKernel) -> None:
@@ -466,10 +466,10 @@ def test_packing_layout() -> None:
     ns = m.stage_count
     assert tab.n_entry == (ns + 1) + ns * ns + ns + (ns + 1) == len(method_entries(m))
     assert tab.nerr == ns + 1
-    # The last error weight (the FSAL stage) is -bhat_s = -b_3 = phi_2 - 4 phi_3 (SD_TAB_D).
+    # The last error weight (the FSAL stage) is -bhat_s = -3 phi_2 + 20 phi_3 - 48 phi_4 (SD_TAB_D).
     last = slice(tab.start[-2], tab.start[-1])
-    assert sorted(zip(tab.k[last], tab.w[last])) == [(2, 1.0), (3, -4.0)]
-    assert tab.pmax == 3 and list(tab.c) == [0.0, 0.5, 1.0]
+    assert sorted(zip(tab.k[last], tab.w[last])) == [(2, -3.0), (3, 20.0), (4, -48.0)]
+    assert tab.pmax == 4 and list(tab.c) == [0.0, 0.5, 0.75, 1.0]
     # E_1 = phi_0(c_1 hS) is the single term (1, 0, 0.5).
     e1 = slice(tab.start[1], tab.start[2])
     assert list(tab.w[e1]) == [1.0] and list(tab.k[e1]) == [0] and tab.c[tab.ic[e1][0]] == 0.5

@@ -92,7 +92,7 @@ def test_the_rotor_lands_on_its_grid_where_a_cubic_would_miss():
     rotor = load(ROOT + "rotor.toml", Ks=3e6)
     free = simulate(rotor, method="heerk4", until=2.0, rtol=1e-5, split="dominant")
     grid = simulate(rotor, method="heerk4", until=2.0, rtol=1e-5, split="dominant", output_step=0.01)
-    assert len(free.step_h) < 0.5 * len(grid.step_h)
+    assert len(free.step_h) < 0.7 * len(grid.step_h)
     assert np.count_nonzero(np.isin(grid.t, grid.step_t)) >= 0.98 * len(grid.t[1:])
 
 

@@ -252,12 +252,40 @@ def reference_coefficients(name: str, z: complex) -> tuple[dict[tuple[int, int],
 @pytest.mark.parametrize("method", EXPONENTIAL, ids=lambda m: m.name)
 @pytest.mark.parametrize("z", Z_SAMPLES)
 def test_coefficients_match_published_implementation(method: Method, z: complex) -> None:
+    """The published stages and weights (symdae's own estimate stages after them, b_i = 0, are
+    checked by test_the_estimate_stage_of_hochost4_is_exact_for_cubics)."""
     a_ref, b_ref = reference_coefficients(method.name, z)
     coef = method.scalar_coefficients(np.asarray(z))
-    for i, row in enumerate(coef.A):
+    published = len(b_ref)
+    assert method.solution_stages == published
+    for i, row in enumerate(coef.A[:published]):
         for j, value in enumerate(row):
             assert value == pytest.approx(a_ref.get((i, j), 0.0), rel=1e-12, abs=1e-14)
-    assert [complex(v) for v in coef.B] == pytest.approx(b_ref, rel=1e-12, abs=1e-14)
+    assert [complex(v) for v in coef.B[:published]] == pytest.approx(b_ref, rel=1e-12, abs=1e-14)
+    assert all(complex(v) == 0 for v in coef.B[published:])
+
+
+@pytest.mark.parametrize("z", Z_SAMPLES)
+def test_the_estimate_stage_of_hochost4_is_exact_for_cubics(z: complex) -> None:
+    """HochOst4's estimate (issue 24): its stage at c = 3/4 is exact for N quadratic in time
+    (stage order 3: sum_j a_6j c_j^k / k! = c^(k+1) phi_(k+1)(c z), k = 0, 1, 2), and its embedded
+    weights on c = 0, 1/2, 3/4 and the FSAL stage (c = 1) for N cubic in time
+    (sum_i bhat_i c_i^k / k! = phi_(k+1)(z), k = 0 .. 3), where the method's own weights are exact only
+    to quadratics (so the estimate sees a forcing's error)."""
+    m = get_method("hochost4")
+    coef = m.scalar_coefficients(np.asarray(z))
+    c = (*m.c, 1.0)
+    ce = m.c[-1]
+    phis, phis_e = phi_scalar(z, 4), phi_scalar(ce * z, 4)
+    for k in range(3):
+        got = sum(coef.A[-1][j] * m.c[j] ** k / math.factorial(k) for j in range(len(coef.A[-1])))
+        assert complex(got) == pytest.approx(ce ** (k + 1) * phis_e[k + 1], rel=1e-12, abs=1e-14)
+    bhat = [coef.B[i] - coef.D[i] if i < m.stage_count else -coef.D[i] for i in range(m.stage_count + 1)]
+    for k in range(4):
+        got = sum(bhat[i] * c[i] ** k / math.factorial(k) for i in range(len(bhat)))
+        assert complex(got) == pytest.approx(phis[k + 1], rel=1e-11, abs=1e-13)
+    main = sum(coef.B[i] * c[i] ** 3 / 6 for i in range(m.stage_count))
+    assert abs(complex(main) - phis[4]) > 1e-3 * abs(phis[4]) or z == 0  # the method's own weights miss the cubic
 
 
 def test_etd2_family_at_c2_one_is_etd2rk() -> None:

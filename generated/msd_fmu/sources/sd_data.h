@@ -3,7 +3,7 @@
 #ifndef SD_DATA_H
 #define SD_DATA_H
 
-#define SD_NS 5
+#define SD_NS 6
 #define SD_BLK_NN 0
 #define SD_BLK_MMAX 1
 #define SD_PARAMS_SZ_ARG 1
@@ -25,9 +25,9 @@
 #define SD_DIM_sz_iw SD_SZ_IW
 #define SD_DIM_sz_w SD_SZ_W
 #define SD_DIM_ns SD_NS
-#define SD_DIM_nentry 42
-#define SD_DIM_nc 3
-#define SD_DIM_pmax 3
+#define SD_DIM_nentry 56
+#define SD_DIM_nc 4
+#define SD_DIM_pmax 4
 #define SD_DIM_blk_nn SD_BLK_NN
 #define SD_DIM_blk_m SD_BLK_MMAX
 #define SD_DIM_nmod 0

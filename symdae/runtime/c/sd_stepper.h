@@ -112,6 +112,7 @@ typedef struct {
     const double* az;        /* [ns*ns] row-major scalar a_ij */
     const double* bz;        /* [ns] scalar b_i */
     const double* dz;        /* [ns+1] scalar error weights d_i = b_i - bhat_i (i = ns: FSAL stage), or NULL */
+    int nsol;                /* the stages the solution needs (b_i = 0 after them: run only for the estimate) */
 } sd_method;
 
 /* Modal blocks: a block with a real basis P of its invariant subspaces, S_b P = P B, B block

@@ -271,6 +271,7 @@ def simulate(
     output_step: float | None = None,
     max_steps: int = DEFAULT_MAX_STEPS,
     inputs: Mapping[str, Signal] | None = None,
+    estimate: bool = True,
 ) -> Solution:
     """Integrate a system with a half-explicit (exponential) RK method, with fixed steps or
     (``rtol``) with steps chosen by the error control.
@@ -332,6 +333,10 @@ def simulate(
         point) or a pair ``(times, values)`` (linear interpolation, held outside).
         Inputs not given hold their defaults.  They are evaluated at every stage time
         (:mod:`symdae.runtime.inputs`): a smooth signal keeps the method's order.
+    estimate
+        Fixed steps only: ``False`` runs without the local error estimate (no
+        ``stats.error_estimate``; for heerk4 one ``f`` evaluation less per step, its estimate
+        stage, docs/methods-and-error-control.md).
 
     Returns
     -------
@@ -354,7 +359,7 @@ def simulate(
         t0, x0 = float(start.t[-1]), start.x[-1]
     t_setup = time.perf_counter()
     options = RunOptions(method, step, until, every, newton_tol, newton_max_iter, t0, x0, force,
-                         rtol, atol, h0, h_max, output_step, max_steps)
+                         rtol, atol, h0, h_max, output_step, max_steps, estimate)
     ready, plan, prepare_s = _kept_setup(system, options, split, stiff_param, backend, inputs)
     planned = time.perf_counter() - t_setup - prepare_s
     try:

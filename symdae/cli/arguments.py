@@ -119,6 +119,8 @@ def simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot-steps", help="adaptive steps: write a .png, .pdf or .svg plot of the step size h(t)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-estimate", dest="estimate", action="store_false",
+                   help="fixed steps: no local error estimate (heerk4: one f evaluation less per step)")
     p.set_defaults(run="symdae.cli.simulate:run")
 
 

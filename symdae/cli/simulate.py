@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         sol = simulate(system, method=args.method, step=args.step, until=args.until, split=split,
                        backend=args.backend, every=args.every, progress=progress, stiff_param=args.stiff_param,
                        force=args.force, rtol=args.rtol, atol=args.atol, h0=args.h0, h_max=args.h_max,
-                       output_step=args.output_step, max_steps=args.max_steps, inputs=drive)
+                       output_step=args.output_step, max_steps=args.max_steps, inputs=drive, estimate=args.estimate)
     if args.out:
         sol.save(args.out, variables)
     if args.plot:

@@ -28,6 +28,7 @@ and ``A``, ``B`` are scalar multiples of ``I``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -221,6 +222,11 @@ class Method:
     def stage_count(self) -> int:
         """Number of stages ``s``."""
         return len(self.c)
+
+    @cached_property
+    def without_estimate(self) -> Method:
+        """The same method without its embedded solution (fixed steps without the error estimate)."""
+        return dataclasses.replace(self, embedded=(), embedded_order=0)
 
     @cached_property
     def solution_stages(self) -> int:

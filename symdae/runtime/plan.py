@@ -81,7 +81,8 @@ class RunOptions:
     ``1e-3 rtol``; ``h0``, the first step, default automatic; ``h_max``; ``output_step``,
     the spacing of the stored times, default every accepted step; ``max_steps``) and no
     ``step``.  ``t0``/``x0`` default to the model's; ``force`` lifts the size limits of
-    :mod:`symdae.runtime.limits`.
+    :mod:`symdae.runtime.limits`; ``estimate=False`` runs fixed steps without the error
+    estimate (the method without its embedded solution: no estimate stages, no indicator).
     """
 
     method: Method
@@ -99,10 +100,15 @@ class RunOptions:
     h_max: float | None = None
     output_step: float | None = None
     max_steps: int = DEFAULT_MAX_STEPS
+    estimate: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "method", self.method if isinstance(self.method, Method) else get_method(self.method))
         self._check_tolerances()
+        if not self.estimate:
+            if self.rtol is not None:
+                raise MethodError(f"an adaptive run ({option('rtol')}) is driven by the error estimate: it cannot run without it")
+            object.__setattr__(self, "method", self.method.without_estimate)
         object.__setattr__(self, "step", _positive(DEFAULT_STEP if self.step is None else self.step, "step"))
         if self.newton_tol is not None:
             object.__setattr__(self, "newton_tol", _positive(self.newton_tol, "newton_tol"))

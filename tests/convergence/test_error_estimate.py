@@ -22,6 +22,7 @@ import pytest
 from convergence.test_orders import fit_slope, parabolic_problem
 
 from symdae import load
+from symdae.errors import MethodError
 from symdae.methods import Method, all_methods, get_method
 from symdae.model.submodel import SubmodelBuilder
 from symdae.model.system import System
@@ -167,3 +168,16 @@ def test_fixed_step_estimate_is_extra_output_only(backend: str, name: str) -> No
     extra = (m.stage_count - m.solution_stages) * a.stats.steps
     assert a.stats.f_evaluations == b.stats.f_evaluations + 1 + extra
     assert b.stats.error_estimate == {} and all(v > 0 for v in a.stats.error_estimate.values())
+
+
+def test_a_fixed_step_run_without_the_estimate_runs_the_bare_method() -> None:
+    """``estimate=False``: the method without its embedded solution (heerk4: its estimate stage
+    skipped, five f evaluations per step), no indicator; adaptive runs need the estimate."""
+    system = load("models/rotor.toml")
+    m = get_method("heerk4")
+    a = simulate(system, method=m, step=1e-3, until=0.05, split="declared", estimate=False)
+    b = simulate(system, method=m.without_estimate, step=1e-3, until=0.05, split="declared")
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y)
+    assert a.stats.f_evaluations == m.solution_stages * a.stats.steps and a.stats.error_estimate == {}
+    with pytest.raises(MethodError, match="driven by the error estimate"):
+        simulate(system, method=m, rtol=1e-6, until=0.05, estimate=False)

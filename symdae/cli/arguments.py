@@ -119,9 +119,14 @@ def simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot-steps", help="adaptive steps: write a .png, .pdf or .svg plot of the step size h(t)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _estimate_arg(p)
+    p.set_defaults(run="symdae.cli.simulate:run")
+
+
+def _estimate_arg(p: argparse.ArgumentParser) -> None:
+    """``--no-estimate`` (``simulate`` and ``sweep``)."""
     p.add_argument("--no-estimate", dest="estimate", action="store_false",
                    help="fixed steps: no local error estimate (heerk4: one f evaluation less per step)")
-    p.set_defaults(run="symdae.cli.simulate:run")
 
 
 def _adaptive_args(p: argparse.ArgumentParser) -> None:
@@ -219,6 +224,7 @@ def sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=positive_float, default=None, help="fixed step size h (default 1e-3 without --rtol)")
     p.add_argument("--until", type=finite_float, default=10.0, help="end time (default 10)")
     _adaptive_args(p)
+    _estimate_arg(p)
     p.add_argument("--split", default=None,
                    help="split strategy name (default: the analysis's choice, made once for the base parameter "
                    "values and used for every run; 'declared' runs no analysis)")

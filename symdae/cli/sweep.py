@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         res = sweep(system, sets, method=args.method, step=args.step, until=args.until, split=args.split,
                     reduce=args.reduce, times=_times(args.times), every=args.every, backend=args.backend,
                     rtol=args.rtol, atol=args.atol, h0=args.h0, h_max=args.h_max, output_step=args.output_step,
-                    max_steps=args.max_steps,
+                    max_steps=args.max_steps, estimate=args.estimate,
                     workers=args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
                     chunk=args.chunk_size, load_overrides=parse_set(args.set), progress=progress)
     finally:

@@ -119,16 +119,19 @@ class RunSettings:
     newton_tol: float | None = None
     newton_max_iter: int = 20
     force: bool = False
+    estimate: bool = True
 
     #: The options recorded only when they differ from their defaults (``study.json``).
-    OPTIONAL = ("rtol", "atol", "h0", "h_max", "output_step", "max_steps", "newton_tol", "newton_max_iter", "force")
+    OPTIONAL = ("rtol", "atol", "h0", "h_max", "output_step", "max_steps", "newton_tol", "newton_max_iter", "force",
+                "estimate")
 
     def run_options(self) -> RunOptions:
         """The validated :class:`~symdae.runtime.plan.RunOptions` of every run."""
         return RunOptions(self.method, self.step, self.until, self.every, newton_tol=self.newton_tol,
                           newton_max_iter=self.newton_max_iter, force=self.force, rtol=self.rtol,
                           atol=None if self.atol is None else np.array(self.atol, dtype=float), h0=self.h0,
-                          h_max=self.h_max, output_step=self.output_step, max_steps=self.max_steps)
+                          h_max=self.h_max, output_step=self.output_step, max_steps=self.max_steps,
+                          estimate=self.estimate)
 
     def recorded_options(self) -> dict[str, object]:
         """The options of :data:`OPTIONAL` that differ from their defaults (JSON values)."""

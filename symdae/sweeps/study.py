@@ -141,6 +141,7 @@ def sweep(
     h_max: float | None = None,
     output_step: float | None = None,
     max_steps: int = DEFAULT_MAX_STEPS,
+    estimate: bool = True,
     workers: int | None = None,
     scheduler: str | None = None,
     out: str | Path | None = None,
@@ -161,7 +162,7 @@ def sweep(
         ``{"Ks": [...], "Omega": [...]}`` (cartesian grid, last name fastest), a list of
         ``{"Ks": ..., "Omega": ...}`` sets, or a :class:`~symdae.sweeps.spec.ParameterSets`
         (e.g. :func:`~symdae.sweeps.spec.monte_carlo`).
-    method, step, until, split, every, backend, newton_tol, newton_max_iter, force
+    method, step, until, split, every, backend, newton_tol, newton_max_iter, force, estimate
         As for :func:`symdae.simulate`; ``split`` is a strategy name (``None`` or
         ``"auto"``: the analysis's choice, made once for the base parameter values and
         used for every run, which forms that strategy's ``S`` for its own parameters;
@@ -207,7 +208,7 @@ def sweep(
     backends.check_backend(backend)
     options = RunOptions(method, step, until, every, newton_tol=newton_tol, newton_max_iter=newton_max_iter,
                          force=force, rtol=rtol, atol=atol, h0=h0, h_max=h_max, output_step=output_step,
-                         max_steps=max_steps)
+                         max_steps=max_steps, estimate=estimate)
     reduction = make_reduction(reduce, times)
     plan = make_plan(system, make_split(system, "none"), options)
     reduction.check_span(plan.t0, plan.t_end)
@@ -237,7 +238,8 @@ def sweep(
                            chosen.name, options.every, backend, reduction, rtol=options.rtol, atol=atol_value,
                            h0=options.h0, h_max=options.h_max, output_step=options.output_step,
                            max_steps=int(options.max_steps), newton_tol=options.newton_tol,
-                           newton_max_iter=int(options.newton_max_iter), force=bool(options.force))
+                           newton_max_iter=int(options.newton_max_iter), force=bool(options.force),
+                           estimate=bool(options.estimate))
     distributed = workers is not None or scheduler is not None
     ref = ModelRef.of(system, dict(load_overrides or {})) if distributed or Path(system.source).is_file() else None
     study = _study(system, ref, sets, settings)

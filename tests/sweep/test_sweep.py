@@ -39,6 +39,16 @@ def test_each_run_equals_its_single_simulate_call_bit_for_bit(tmp_path):
 
 
 
+def test_a_sweep_without_the_estimate_equals_its_runs(tmp_path):
+    """``estimate=False`` as for simulate: the runs of the bare method (no estimate stage), recorded."""
+    res = symdae.sweep(load(TANKS), [{"alpha": 0.3}], estimate=False, out=tmp_path / "study", **RUN)
+    sol = simulate(load(TANKS, alpha=0.3), estimate=False, **RUN)
+    assert np.array_equal(res.dataset["trajectory"].sel(run=0).values, np.hstack([sol.x, sol.y]))
+    assert sol.stats.error_estimate == {}
+    study = json.loads((tmp_path / "study" / STUDY_FILE).read_text())["study"]["settings"]
+    assert study["estimate"] is False
+
+
 ADAPTIVE = {"method": "heerk4", "rtol": 1e-6, "atol": 1e-9, "until": 1.0, "split": "declared"}
 
 

@@ -13,9 +13,12 @@ stage 0, so the estimate costs no evaluation of ``f``.  They mirror the classica
 :mod:`symdae.methods.classical`: exponential Euler with the exponential trapezoidal rule on
 ``(N_0, N_s)`` (order 2, [HO10] Example 2.6), which is also the embedded solution of ETD2RK
 and the ``etd2_c2`` family (order 2: for ETD2RK it replaces the last stage, at ``c = 1``,
-by the FSAL stage), and ETD3RK, ETDRK4 and HochOst4 with their own weights but the last
-stage at ``c = 1`` replaced by the FSAL stage (orders 2, 3, 3): the estimate is
-``x_{n+1} - xhat = h b_last(hS) (N_last - N_s)``.  The weights are phi-functions of ``hS``,
+by the FSAL stage), and ETD3RK with its own weights but the last stage at ``c = 1`` replaced
+by the FSAL stage (order 2): the estimate is ``x_{n+1} - xhat = h b_last(hS) (N_last - N_s)``.
+That construction compares two stages at the same time and does not see the time dependence
+of ``N``; ETDRK4 and HochOst4 therefore have an extra stage at ``c = 3/4`` (``b = 0``, run
+only where the error is estimated) and embedded weights that are exact for ``N`` cubic in
+time (order 3; :func:`_cubic_estimate`).  The weights are phi-functions of ``hS``,
 bounded for any ``hS`` with spectrum in the left half-plane, so the estimate stays meaningful
 on stiff problems where a classical estimate of the same stages would not (the parabolic
 test of ``tests/convergence/test_error_estimate.py``).
@@ -26,7 +29,7 @@ from __future__ import annotations
 import math
 
 from symdae.errors import MethodError
-from symdae.methods.tableau import Method, lincomb, phi
+from symdae.methods.tableau import Entry, Method, lincomb, phi
 
 _ORDINARYDIFFEQ = "SciML OrdinaryDiffEq.jl expRK_operators (cached branch)"
 
@@ -133,23 +136,54 @@ ETD3RK: Method = Method(
     embedded_order=2,
 )
 
+def _estimate_stage_row(stages: int, half: int) -> tuple[Entry, ...]:
+    """The row of an estimate stage at ``c = 3/4`` after ``stages`` stages (its ``b`` is zero):
+    the exponential quadrature through stage 0 (c = 0), stage ``half`` (c = 1/2) and stage 3
+    (c = 1 in both methods below), exact for ``N`` quadratic in time (stage order 3:
+    ``sum_j a_j c_j^k / k! = c^(k+1) phi_(k+1)(c hS)``, ``k = 0, 1, 2``)."""
+    row: list[Entry] = [()] * stages
+    row[0] = lincomb((0.75, phi(1, 0.75)), (-1.6875, phi(2, 0.75)), (1.6875, phi(3, 0.75)))
+    row[3] = lincomb((-0.5625, phi(2, 0.75)), (1.6875, phi(3, 0.75)))
+    row[half] = lincomb((2.25, phi(2, 0.75)), (-3.375, phi(3, 0.75)))
+    return tuple(row)
+
+
+def _cubic_estimate(stages: int, half: tuple[int, ...], last: int) -> tuple[Entry, ...]:
+    """Embedded weights on stage 0 (c = 0), the stages ``half`` (c = 1/2, sharing their weight
+    equally), the estimate stage ``last`` (c = 3/4) and the FSAL stage (c = 1): the exponential
+    quadrature that is exact for cubics in
+    time (``sum_i bhat_i c_i^k / k! = phi_(k+1)(hS)``, ``k = 0 .. 3``).  The methods' own weights
+    (Simpson's nodes 0, 1/2, 1) are exact only to quadratics for ``S != 0``, so the estimate sees
+    the time dependence of ``N`` (a forcing, an input; everything with S = J), which the
+    construction "last stage replaced by the FSAL stage" does not (issue 24)."""
+    w: list[Entry] = [()] * (stages + 1)
+    w[0] = lincomb((1.0, phi(1)), (-13.0 / 3.0, phi(2)), (12.0, phi(3)), (-16.0, phi(4)))
+    for i in half:
+        w[i] = lincomb((12.0 / len(half), phi(2)), (-56.0 / len(half), phi(3)), (96.0 / len(half), phi(4)))
+    w[last] = lincomb((-32.0 / 3.0, phi(2)), (64.0, phi(3)), (-128.0, phi(4)))
+    w[stages] = lincomb((3.0, phi(2)), (-20.0, phi(3)), (48.0, phi(4)))
+    return tuple(w)
+
+
 ETDRK4: Method = Method(
     name="etdrk4",
     aliases=("cox_matthews4", "etd4rk"),
     order=4,
     exponential=True,
-    c=(0.0, 0.5, 0.5, 1.0),
+    c=(0.0, 0.5, 0.5, 1.0, 0.75),
     a=(
         (),
         (phi(1, 0.5, 0.5),),
         ((), phi(1, 0.5, 0.5)),
         (lincomb((1.0, phi(1)), (-1.0, phi(1, 0.5))), (), phi(1, 0.5)),
+        _estimate_stage_row(4, 2),
     ),
     b=(
         lincomb((1.0, phi(1)), (-3.0, phi(2)), (4.0, phi(3))),
         lincomb((2.0, phi(2)), (-4.0, phi(3))),
         lincomb((2.0, phi(2)), (-4.0, phi(3))),
         lincomb((-1.0, phi(2)), (4.0, phi(3))),
+        (),
     ),
     source=(
         "Cox-Matthews ETDRK4 (J. Comput. Phys. 176, 2002), [HO05a] Section 5; "
@@ -157,13 +191,7 @@ ETDRK4: Method = Method(
         f"{_ORDINARYDIFFEQ} ETDRK4. Classical order 4; stiff order 2 only: conditions 1-4 of "
         "Table 2.3.10 hold, 5-9 fail (known order reduction on stiff problems)"
     ),
-    embedded=(
-        lincomb((1.0, phi(1)), (-3.0, phi(2)), (4.0, phi(3))),
-        lincomb((2.0, phi(2)), (-4.0, phi(3))),
-        lincomb((2.0, phi(2)), (-4.0, phi(3))),
-        (),
-        lincomb((-1.0, phi(2)), (4.0, phi(3))),
-    ),
+    embedded=_cubic_estimate(5, half=(1, 2), last=4),
     embedded_order=3,
 )
 
@@ -182,9 +210,7 @@ HOCHOST4: Method = Method(
         (lincomb((0.5, phi(1, 0.5)), (-1.0, phi(2, 0.5))), phi(2, 0.5)),
         (lincomb((1.0, phi(1)), (-2.0, phi(2))), phi(2), phi(2)),
         (lincomb((0.5, phi(1, 0.5)), (-2.0, _A52), (-1.0, _A54)), _A52, _A52, _A54),
-        # The estimate's stage (b_6 = 0): quadratic in time through stages 1, 5 and 4 (c = 0, 1/2, 1).
-        (lincomb((0.75, phi(1, 0.75)), (-1.6875, phi(2, 0.75)), (1.6875, phi(3, 0.75))), (), (),
-         lincomb((-0.5625, phi(2, 0.75)), (1.6875, phi(3, 0.75))), lincomb((2.25, phi(2, 0.75)), (-3.375, phi(3, 0.75)))),
+        _estimate_stage_row(5, 4),
     ),
     b=(
         lincomb((1.0, phi(1)), (-3.0, phi(2)), (4.0, phi(3))),
@@ -200,18 +226,7 @@ HOCHOST4: Method = Method(
         "conditions 1-5, 8, 9 of Table 2.3.10 hold, 6 and 7 in the weakened form psi_4(0) = 0, "
         "sum_i b_i(0) psi_3,i(hS) = 0 of [HO05b]"
     ),
-    # The exponential quadrature on c = 0, 1/2, 3/4 and the FSAL stage (c = 1) that is exact for
-    # cubics in time: the estimate sees the time dependence of N (forcing, inputs), which the
-    # method's own weights integrate exactly only to quadratics for S != 0 (issue 24).
-    embedded=(
-        lincomb((1.0, phi(1)), (-13.0 / 3.0, phi(2)), (12.0, phi(3)), (-16.0, phi(4))),
-        (),
-        (),
-        (),
-        lincomb((12.0, phi(2)), (-56.0, phi(3)), (96.0, phi(4))),
-        lincomb((-32.0 / 3.0, phi(2)), (64.0, phi(3)), (-128.0, phi(4))),
-        lincomb((3.0, phi(2)), (-20.0, phi(3)), (48.0, phi(4))),
-    ),
+    embedded=_cubic_estimate(6, half=(4,), last=5),
     embedded_order=3,
 )
 

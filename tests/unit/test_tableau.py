@@ -253,7 +253,7 @@ def reference_coefficients(name: str, z: complex) -> tuple[dict[tuple[int, int],
 @pytest.mark.parametrize("z", Z_SAMPLES)
 def test_coefficients_match_published_implementation(method: Method, z: complex) -> None:
     """The published stages and weights (symdae's own estimate stages after them, b_i = 0, are
-    checked by test_the_estimate_stage_of_hochost4_is_exact_for_cubics)."""
+    checked by test_the_estimate_stage_is_exact_for_cubics)."""
     a_ref, b_ref = reference_coefficients(method.name, z)
     coef = method.scalar_coefficients(np.asarray(z))
     published = len(b_ref)
@@ -265,14 +265,15 @@ def test_coefficients_match_published_implementation(method: Method, z: complex)
     assert all(complex(v) == 0 for v in coef.B[published:])
 
 
+@pytest.mark.parametrize("name", ["hochost4", "etdrk4"])
 @pytest.mark.parametrize("z", Z_SAMPLES)
-def test_the_estimate_stage_of_hochost4_is_exact_for_cubics(z: complex) -> None:
-    """HochOst4's estimate (issue 24): its stage at c = 3/4 is exact for N quadratic in time
+def test_the_estimate_stage_is_exact_for_cubics(name: str, z: complex) -> None:
+    """HochOst4's and ETDRK4's estimate (issue 24): the stage at c = 3/4 is exact for N quadratic in time
     (stage order 3: sum_j a_6j c_j^k / k! = c^(k+1) phi_(k+1)(c z), k = 0, 1, 2), and its embedded
     weights on c = 0, 1/2, 3/4 and the FSAL stage (c = 1) for N cubic in time
     (sum_i bhat_i c_i^k / k! = phi_(k+1)(z), k = 0 .. 3), where the method's own weights are exact only
     to quadratics (so the estimate sees a forcing's error)."""
-    m = get_method("hochost4")
+    m = get_method(name)
     coef = m.scalar_coefficients(np.asarray(z))
     c = (*m.c, 1.0)
     ce = m.c[-1]

@@ -374,7 +374,8 @@ def simulate(
         except SolverError as exc2:
             raise _with_prediction(plan, exc2) from None
     backend, setup_s = ready.backend.name, planned + prepare_s
-    s = plan.method.stage_count
+    # the stages a step runs: an estimate's own stages only with the estimate
+    s = plan.method.stage_count if plan.method.embedded else plan.method.solution_stages
     tol = plan.tolerance
     if tol is None:
         n_steps, rejected = plan.n_steps, 0

@@ -9,7 +9,8 @@ cross-checked against the cached-operator branch of ``expRK_operators`` and the
 
 Embedded solutions (error estimates; :attr:`~symdae.methods.tableau.Method.embedded`) use
 the FSAL stage ``N_s = N(t_n + h, x_{n+1})`` (``c_s = 1``), which the next step needs as its
-stage 0, so the estimate costs no evaluation of ``f``.  They mirror the classical pairs of
+stage 0, so the estimate costs no evaluation of ``f`` (except the estimate stage of ETDRK4
+and HochOst4, below).  They mirror the classical pairs of
 :mod:`symdae.methods.classical`: exponential Euler with the exponential trapezoidal rule on
 ``(N_0, N_s)`` (order 2, [HO10] Example 2.6), which is also the embedded solution of ETD2RK
 and the ``etd2_c2`` family (order 2: for ETD2RK it replaces the last stage, at ``c = 1``,

@@ -179,7 +179,8 @@ class Method:
         Weights ``bhat_0..bhat_s`` of the embedded solution used for the error estimate, over
         the ``s`` stages and one more, the FSAL stage ``N_s = N(t_n + h, x_{n+1}, y_{n+1})``
         (``c_s = 1``, ``a_sj = b_j``), which the next step needs anyway as its stage 0: so the
-        estimate costs no extra evaluation of ``f``.  The pair ``(b, bhat)`` is checked as the
+        estimate costs no extra evaluation of ``f`` beyond stages whose ``b_i`` is zero (the
+        estimate's own, :attr:`solution_stages`).  The pair ``(b, bhat)`` is checked as the
         ``s + 1``-stage method :meth:`fsal_method` (row sums (2.3.4) and order conditions up to
         ``embedded_order``).  Empty: no error estimate.
     embedded_order : int

@@ -186,3 +186,22 @@ def test_symdae_agrees_with_the_reference(name: str) -> None:
     names = problem.compare or system.x_names
     err = common.errors_on_reference(ref.t, ref.columns(problem.compare), sol.t, np.column_stack([sol[n] for n in names]))
     assert err.stacked <= tol
+
+
+@pytest.mark.xfail(strict=True, reason="issue 24: the phi-functions of h J at |h J| ~ 1e10 (scaling and squaring of the "
+                   "augmented matrix, both backends) are accurate normwise only, so Pollution's small species keep an "
+                   "error of about 8e-4 that does not fall with h; a balanced eigendecomposition in Python gives "
+                   "1.95e-4 / 1.4e-5 at h = 0.1 / 0.05 (fourth order). Passing means the phi-functions were fixed.")
+def test_pollution_converges_with_the_step_under_relinearised() -> None:
+    """heerk4 with S = J(t_n, x_n), fixed steps: the error of y13 (up to 2e-4 ppm) falls as h^4."""
+    problem, system = _system("pollution")
+    ref = references.reference(problem, system)
+    k = system.x_names.index("pollution.y13")
+    errors = []
+    for h in (0.1, 0.05):
+        sol = simulate(system, method="heerk4", step=h, until=problem.until, split="relinearised",
+                       every=round(problem.dt / h), estimate=False)
+        rows = common.on_grid(ref.t, sol.t)
+        errors.append(float(np.max(np.abs(sol.x[rows, k] - ref.x[:, ref.names.index("pollution.y13")]))
+                            / np.max(np.abs(ref.x[:, ref.names.index("pollution.y13")]))))
+    assert errors[1] <= errors[0] / 8 and errors[1] <= 5e-5, errors

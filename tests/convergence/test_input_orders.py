@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from data.msd_reference import msd_position
 from symdae.model.loader import load
 from symdae.simulate import simulate
 
@@ -18,26 +18,12 @@ T_END = 2.0
 STEPS = (0.04, 0.02, 0.01, 0.005)
 
 
-def _reference(force, t_eval: np.ndarray, breaks: tuple[float, ...] = ()) -> np.ndarray:
-    """DOP853 on the same ODE (parameters of models/msd.toml), restarted at each break of F."""
-    m, c, k = 1.0, 0.4, 4.0
-    edges = (0.0, *breaks, T_END)
-    z, out = np.array([0.1, 0.0]), []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        sel = t_eval[(t_eval >= a) & ((t_eval < b) | (b == T_END))]
-        r = solve_ivp(lambda t, s: [s[1], (-k * s[0] - c * s[1] + force(t)) / m], (a, b), z,
-                      method="DOP853", rtol=1e-13, atol=1e-15, t_eval=sel, dense_output=True)
-        out.append(r.y[0])
-        z = r.sol(b)
-    return np.concatenate(out)
-
-
 def _order(method: str, split: str, signal, force, breaks=(), backend="python") -> tuple[float, list[float]]:
     system = load("models/msd.toml")
     errs = []
     for h in STEPS:
         sol = simulate(system, method=method, step=h, until=T_END, split=split, backend=backend, inputs={"F": signal})
-        errs.append(float(np.max(np.abs(sol["mass.x"] - _reference(force, sol.t, breaks)))))
+        errs.append(float(np.max(np.abs(sol["mass.x"] - msd_position(force, sol.t, breaks)))))
     slope = np.polyfit(np.log(STEPS), np.log(errs), 1)[0]
     return float(slope), errs
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from data.msd_reference import msd_position
 from symdae.cli import main
 from symdae.errors import InputError
 from symdae.model.loader import load
@@ -40,26 +40,12 @@ def _table_force(t: float) -> float:
     return float(np.interp(t, [JUMP, 1.5], [2.0, 0.0]))
 
 
-def _reference(force, t_eval: np.ndarray, breaks: tuple[float, ...]) -> np.ndarray:
-    """DOP853 on the same ODE (parameters of models/msd.toml), restarted at each break of F."""
-    m, c, k = 1.0, 0.4, 4.0
-    edges = (0.0, *breaks, T_END)
-    z, out = np.array([0.1, 0.0]), []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        sel = t_eval[(t_eval >= a) & ((t_eval < b) | (b == T_END))]
-        r = solve_ivp(lambda t, s: [s[1], (-k * s[0] - c * s[1] + force(t)) / m], (a, b), z,
-                      method="DOP853", rtol=1e-13, atol=1e-15, t_eval=sel, dense_output=True)
-        out.append(r.y[0])
-        z = r.sol(b)
-    return np.concatenate(out)
-
-
 def _errors(system, signal, force, breaks, backend="compiled", **kw) -> list[float]:
     errs = []
     for rtol in RTOLS:
         sol = simulate(system, method="herk4", until=T_END, rtol=rtol, split="none", backend=backend,
                        inputs={"F": signal}, **kw)
-        errs.append(float(np.max(np.abs(sol["mass.x"] - _reference(force, sol.t, breaks)))))
+        errs.append(float(np.max(np.abs(sol["mass.x"] - msd_position(force, sol.t, breaks)))))
     return errs
 
 
@@ -173,9 +159,9 @@ def test_cli_adaptive_runs_with_input_expressions_and_tables(tmp_path, capsys):
     breaks = (0.5, 0.8333333333333334, 1.5)
     force = lambda t: float(np.interp(t, [0, 0.5, breaks[1]], [0, 1, -0.5])) if t < breaks[1] else float(  # noqa: E731
         np.interp(t, [breaks[1], 1.5], [2, 0]))
-    assert np.max(np.abs(data[:, 1] - _reference(force, data[:, 0], breaks))) < 1e-7
+    assert np.max(np.abs(data[:, 1] - msd_position(force, data[:, 0], breaks))) < 1e-7
     assert main(["simulate", MSD, "--method", "herk4", "--split", "none", "--rtol", "1e-8", "--until", "2",
                  "--output-step", "0.1", "--input", "F=sin(3*t)", "--out", str(out)]) == 0
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert np.max(np.abs(data[:, 1] - _reference(lambda t: np.sin(3 * t), data[:, 0], ()))) < 1e-7
+    assert np.max(np.abs(data[:, 1] - msd_position(lambda t: np.sin(3 * t), data[:, 0], ()))) < 1e-7
     capsys.readouterr()

@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from data.msd_reference import C, K, M, X0, msd_position
 from symdae.model.loader import load
 from symdae.runtime.limits import CHUNK_ROWS
 from symdae.simulate import simulate
 
 ROOT = "models/"
-M, C, K, X0 = 1.0, 0.4, 4.0, 0.1  # models/msd.toml
 
 
 def force(t):
@@ -28,12 +27,6 @@ def force(t):
 @pytest.fixture(scope="module")
 def msd():
     return load(ROOT + "msd.toml")
-
-
-def _driven_reference(t_eval: np.ndarray) -> np.ndarray:
-    r = solve_ivp(lambda t, s: [s[1], (-K * s[0] - C * s[1] + force(t)) / M], (0.0, t_eval[-1]), [X0, 0.0],
-                  method="DOP853", rtol=1e-13, atol=1e-15, t_eval=t_eval)
-    return r.y[0]
 
 
 def _free(t: np.ndarray) -> np.ndarray:
@@ -58,7 +51,7 @@ def test_dense_rows_meet_the_tolerance_and_follow_it(msd):
     errs = []
     for rtol in (1e-5, 1e-7, 1e-9):
         sol = _driven(msd, rtol, 1e-3)
-        errs.append(float(np.max(np.abs(sol["mass.x"] - _driven_reference(sol.t)))))
+        errs.append(float(np.max(np.abs(sol["mass.x"] - msd_position(force, sol.t)))))
         assert errs[-1] <= 10 * rtol, errs
     assert errs[1] <= errs[0] / 10 and errs[2] <= errs[1] / 10, errs
 

@@ -165,3 +165,37 @@ def test_cli_adaptive_runs_with_input_expressions_and_tables(tmp_path, capsys):
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     assert np.max(np.abs(data[:, 1] - msd_position(lambda t: np.sin(3 * t), data[:, 0], ()))) < 1e-7
     capsys.readouterr()
+
+
+JUMPING = """
+[model]
+name = "jumping"
+[inputs]
+F = { default = 0.0 }
+[outputs]
+"a.pos" = {}
+"a.force" = {}
+[submodels.a]
+states = { x = 0.0 }
+inputs = ["F"]
+der = { x = "-x + F" }
+outputs = { pos = "x", force = "2*F" }
+[connections]
+"a.F" = "F"
+"""
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_an_output_time_at_a_jump_is_stored_once_with_the_values_after_it(tmp_path, backend):
+    """A table row that is also an output time: the step ends there, the row is stored once, and
+    its outputs are those of the inputs from there on (the later of the two rows)."""
+    path = tmp_path / "jumping.toml"
+    path.write_text(JUMPING)
+    sol = simulate(load(path), method="herk4", until=1.0, rtol=1e-8, split="none", backend=backend, output_step=0.25,
+                   inputs={"F": ([0.0, 0.5, 0.5, 1.0], [1.0, 1.0, 3.0, 3.0])})
+    np.testing.assert_allclose(sol.t, [0.0, 0.25, 0.5, 0.75, 1.0], rtol=0, atol=1e-15)
+    assert 0.5 in sol.step_t
+    np.testing.assert_array_equal(sol["a.force"], [2.0, 2.0, 6.0, 6.0, 6.0])
+    x_half = 1.0 - np.exp(-0.5)  # x' = -x + 1 from x = 0, then x' = -x + 3
+    exact = np.where(sol.t <= 0.5, 1.0 - np.exp(-sol.t), 3.0 + (x_half - 3.0) * np.exp(-(sol.t - 0.5)))
+    np.testing.assert_allclose(sol["a.pos"], exact, rtol=0, atol=1e-8)
